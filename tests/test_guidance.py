@@ -1,0 +1,302 @@
+"""Guidance: forces to course and bank commands, the tie-break, invariants, degenerate cases."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wingfield.fields import cauchy_force
+from wingfield.guidance import (
+    GuidanceParams,
+    bank_command,
+    course_command,
+    guidance_commands,
+    repulsive_force,
+    right_of_way_position,
+)
+from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
+
+DEFAULT = GuidanceParams()
+
+
+def _rotation(angle: float) -> np.ndarray:
+    return np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+
+
+def _scene(
+    rng: np.random.Generator, n_agents: int = 3, n_obstacles: int = 4
+) -> dict[str, np.ndarray]:
+    position = rng.uniform(-300, 300, size=(n_agents, 2))
+    course = rng.uniform(-math.pi, math.pi, size=n_agents)
+    velocity = rng.uniform(12, 25, size=(n_agents, 1)) * np.stack(
+        (np.cos(course), np.sin(course)), 1
+    )
+    obstacles = rng.uniform(-300, 300, size=(n_obstacles, 2))
+    obstacle_velocity = rng.uniform(-10, 10, size=(n_obstacles, 2))
+    mask = np.ones((n_agents, n_agents + n_obstacles), dtype=bool)
+    mask[np.arange(n_agents), np.arange(n_agents)] = False
+    return {
+        "position": position,
+        "velocity": velocity,
+        "goal": rng.uniform(-800, 800, size=(n_agents, 2)),
+        "path_start": rng.uniform(-800, 800, size=(n_agents, 2)),
+        "body_position": np.concatenate((position, obstacles)),
+        "body_velocity": np.concatenate((velocity, obstacle_velocity)),
+        "body_radius": rng.uniform(5, 60, size=n_agents + n_obstacles),
+        "body_mask": mask,
+    }
+
+
+def _transformed(
+    scene: dict[str, np.ndarray], matrix: np.ndarray, shift: np.ndarray
+) -> dict[str, np.ndarray]:
+    moved = dict(scene)
+    for key in ("position", "goal", "path_start", "body_position"):
+        moved[key] = scene[key] @ matrix.T + shift
+    for key in ("velocity", "body_velocity"):
+        moved[key] = scene[key] @ matrix.T
+    return moved
+
+
+def test_bank_command_saturates_at_the_bank_limit() -> None:
+    params = GuidanceParams(max_bank=math.radians(30.0))
+    commands = bank_command([1.0, -1.0, 3.0], 0.0, 25.0, params)
+    np.testing.assert_allclose(np.abs(commands), math.radians(30.0))
+    assert commands[0] > 0 > commands[1]
+
+
+def test_bank_command_follows_the_heading_law_below_saturation() -> None:
+    error = math.radians(5.0)
+    expected = math.atan(15.0 * DEFAULT.heading_gain * error / 9.80665)
+    assert float(bank_command(error, 0.0, 15.0, DEFAULT)) == pytest.approx(expected)
+
+
+def test_bank_command_wraps_the_course_error() -> None:
+    # 350 degrees to the left is 10 degrees to the right
+    command = bank_command(math.radians(350.0), 0.0, 15.0, DEFAULT)
+    assert float(command) < 0.0
+
+
+def test_course_command_keeps_the_course_when_the_net_force_is_zero() -> None:
+    assert float(course_command([0.0, 0.0], 1.25)) == 1.25
+    assert float(course_command([0.0, 2.0], 1.25)) == pytest.approx(math.pi / 2)
+
+
+def test_right_of_way_moves_a_closing_uav_inside_the_band_to_its_right_edge() -> None:
+    shifted = right_of_way_position([-200.0, 1.0], [15.0, 0.0], 30.0, 0.1)
+    np.testing.assert_allclose(shifted, [-200.0, -3.0])
+
+
+def test_right_of_way_leaves_receding_or_distant_geometry_alone() -> None:
+    receding = right_of_way_position([200.0, 1.0], [15.0, 0.0], 30.0, 0.1)
+    outside = right_of_way_position([-200.0, 5.0], [15.0, 0.0], 30.0, 0.1)
+    np.testing.assert_array_equal(receding, [200.0, 1.0])
+    np.testing.assert_array_equal(outside, [-200.0, 5.0])
+
+
+def test_right_of_way_pushes_two_head_on_uavs_to_opposite_sides() -> None:
+    first, second = np.array([0.0, 0.0]), np.array([400.0, 0.0])
+    first_velocity, second_velocity = np.array([15.0, 0.0]), np.array([-15.0, 0.0])
+    params = replace(DEFAULT, method="cauchy")
+    force_on_first = repulsive_force(
+        (first - second)[None], (first_velocity - second_velocity)[None], [30.0], [True], params
+    )
+    force_on_second = repulsive_force(
+        (second - first)[None], (second_velocity - first_velocity)[None], [30.0], [True], params
+    )
+    # each is pushed to its own right: the eastbound one south, the westbound one north
+    assert force_on_first[1] < 0.0 < force_on_second[1]
+
+
+def test_head_on_lone_uav_turns_right_and_passes_with_the_obstacle_on_its_left() -> None:
+    agent = AgentSpec(
+        id="uav", start=(0.0, 0.0), goal=(1000.0, 0.0), airspeed=15.0, protected_radius=30.0
+    )
+    obstacle = ObstacleSpec(id="tower", position=(500.0, 0.0), protected_radius=30.0)
+    trajectory = simulate(
+        Scenario(name="h", duration=150.0, agents=(agent,), obstacles=(obstacle,))
+    )
+    passing = np.argmin(np.abs(trajectory.position[:, 0, 0] - 500.0))
+    assert trajectory.position[passing, 0, 1] < -30.0
+    assert trajectory.reached[0]
+
+
+def test_head_on_without_tie_break_flies_into_the_obstacle() -> None:
+    params = GuidanceParams(head_on_tie_break=False)
+    agent = AgentSpec(
+        id="uav",
+        start=(0.0, 0.0),
+        goal=(1000.0, 0.0),
+        airspeed=15.0,
+        protected_radius=30.0,
+        guidance=params,
+    )
+    obstacle = ObstacleSpec(id="tower", position=(500.0, 0.0), protected_radius=30.0)
+    trajectory = simulate(
+        Scenario(name="h", duration=150.0, agents=(agent,), obstacles=(obstacle,))
+    )
+    distance = np.hypot(*(trajectory.position[:, 0] - [500.0, 0.0]).T)
+    assert distance.min() < 30.0
+
+
+def test_two_head_on_uavs_both_turn_right() -> None:
+    agents = (
+        AgentSpec(
+            id="east", start=(0.0, 0.0), goal=(1000.0, 0.0), airspeed=15.0, protected_radius=30.0
+        ),
+        AgentSpec(
+            id="west", start=(1000.0, 0.0), goal=(0.0, 0.0), airspeed=15.0, protected_radius=30.0
+        ),
+    )
+    trajectory = simulate(Scenario(name="h", duration=150.0, agents=agents))
+    middle = np.argmin(np.abs(trajectory.position[:, 0, 0] - trajectory.position[:, 1, 0]))
+    assert trajectory.position[middle, 0, 1] < 0.0 < trajectory.position[middle, 1, 1]
+    gap = np.hypot(*(trajectory.position[:, 0] - trajectory.position[:, 1]).T)
+    assert gap.min() > 30.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    angle=st.floats(-math.pi, math.pi),
+    shift=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)),
+)
+def test_rotating_and_translating_the_scene_rotates_the_commands(
+    seed: int, angle: float, shift: tuple[float, float]
+) -> None:
+    scene = _scene(np.random.default_rng(seed))
+    matrix = _rotation(angle)
+    force, course = guidance_commands(**scene, params=DEFAULT)
+    moved_force, moved_course = guidance_commands(
+        **_transformed(scene, matrix, np.array(shift)), params=DEFAULT
+    )
+    scale = np.max(np.abs(force)) + 1.0
+    np.testing.assert_allclose(moved_force, force @ matrix.T, rtol=0, atol=1e-7 * scale)
+    difference = np.angle(np.exp(1j * (moved_course - course - angle)))
+    strong = np.hypot(*force.T) > 1e-6
+    assert np.all(np.abs(difference[strong]) < 1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_mirroring_the_scene_mirrors_the_commands_without_the_tie_break(seed: int) -> None:
+    params = GuidanceParams(head_on_tie_break=False)
+    scene = _scene(np.random.default_rng(seed))
+    mirror = np.diag([1.0, -1.0])
+    force, _ = guidance_commands(**scene, params=params)
+    mirrored, _ = guidance_commands(**_transformed(scene, mirror, np.zeros(2)), params=params)
+    np.testing.assert_allclose(
+        mirrored, force @ mirror, rtol=0, atol=1e-9 * (np.max(np.abs(force)) + 1)
+    )
+
+
+def test_the_tie_break_is_chiral_so_mirroring_an_exact_head_on_does_not_mirror() -> None:
+    rel_pos, rel_vel = np.array([[-200.0, 0.0]]), np.array([[15.0, 0.0]])
+    force = repulsive_force(rel_pos, rel_vel, [30.0], [True], DEFAULT)
+    mirrored = repulsive_force(rel_pos * [1, -1], rel_vel * [1, -1], [30.0], [True], DEFAULT)
+    # both pushed to the right of the motion: the same side, not mirrored
+    assert force[1] < 0 and mirrored[1] < 0
+
+
+def test_repulsion_of_large_bodies_is_scaled_by_the_reference_radius() -> None:
+    rel_pos, rel_vel = np.array([[-150.0, 20.0]]), np.array([[15.0, 0.0]])
+    raw = cauchy_force(rel_pos, rel_vel, 60.0)[0]
+    scaled = repulsive_force(
+        rel_pos, rel_vel, [60.0], [True], replace(DEFAULT, head_on_tie_break=False)
+    )
+    unscaled = repulsive_force(
+        rel_pos,
+        rel_vel,
+        [60.0],
+        [True],
+        replace(DEFAULT, head_on_tie_break=False, reference_radius=0.0),
+    )
+    np.testing.assert_allclose(scaled, 2.0 * raw)
+    np.testing.assert_allclose(unscaled, raw)
+    small = repulsive_force(
+        rel_pos, rel_vel, [20.0], [True], replace(DEFAULT, head_on_tie_break=False)
+    )
+    np.testing.assert_allclose(small, cauchy_force(rel_pos, rel_vel, 20.0)[0])
+
+
+def test_masked_bodies_and_method_none_exert_no_force() -> None:
+    rel_pos, rel_vel = np.array([[-50.0, 5.0]]), np.array([[15.0, 0.0]])
+    np.testing.assert_array_equal(
+        repulsive_force(rel_pos, rel_vel, [30.0], [False], DEFAULT), [0.0, 0.0]
+    )
+    none = replace(DEFAULT, method="none")
+    np.testing.assert_array_equal(
+        repulsive_force(rel_pos, rel_vel, [30.0], [True], none), [0.0, 0.0]
+    )
+
+
+def test_khatib_method_repels_only_within_its_influence_distance() -> None:
+    params = replace(DEFAULT, method="khatib")
+    near = repulsive_force(
+        np.array([[-50.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True], params
+    )
+    far = repulsive_force(
+        np.array([[-95.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True], params
+    )
+    assert near[0] < 0.0
+    np.testing.assert_array_equal(far, [0.0, 0.0])
+
+
+def test_guidance_is_finite_for_coincident_bodies_and_zero_relative_velocity() -> None:
+    scene = {
+        "position": np.array([[0.0, 0.0], [0.0, 0.0]]),
+        "velocity": np.array([[15.0, 0.0], [15.0, 0.0]]),
+        "goal": np.array([[0.0, 0.0], [100.0, 0.0]]),
+        "path_start": np.array([[0.0, 0.0], [0.0, 0.0]]),
+        "body_position": np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]),
+        "body_velocity": np.array([[15.0, 0.0], [15.0, 0.0], [0.0, 0.0]]),
+        "body_radius": np.array([30.0, 30.0, 10.0]),
+        "body_mask": np.array([[False, True, True], [True, False, True]]),
+    }
+    for method in ("cauchy", "khatib", "none"):
+        for attraction in ("bounded", "linear", "path"):
+            params = GuidanceParams(method=method, attraction=attraction)
+            force, course = guidance_commands(**scene, params=params)
+            assert np.all(np.isfinite(force)) and np.all(np.isfinite(course))
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("method", "potential"),
+        ("form", "printed"),
+        ("attraction", "spring"),
+        ("k_att", 0.0),
+        ("max_attraction", -1.0),
+        ("gamma", float("nan")),
+        ("max_bank", math.radians(95.0)),
+        ("heading_gain", 0.0),
+        ("tie_break_band", -0.1),
+        ("khatib_influence", 1.0),
+        ("reference_radius", float("inf")),
+    ],
+)
+def test_guidance_params_reject_bad_values(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field):
+        GuidanceParams(**{field: value})  # type: ignore[arg-type]
+
+
+def test_path_attraction_steers_back_onto_the_desired_line() -> None:
+    params = GuidanceParams(attraction="path", method="none")
+    scene = {
+        "position": np.array([[300.0, 80.0]]),
+        "velocity": np.array([[15.0, 0.0]]),
+        "goal": np.array([[1000.0, 0.0]]),
+        "path_start": np.array([[0.0, 0.0]]),
+        "body_position": np.zeros((1, 2)),
+        "body_velocity": np.zeros((1, 2)),
+        "body_radius": np.ones(1),
+        "body_mask": np.zeros((1, 1), dtype=bool),
+    }
+    _, course = guidance_commands(**scene, params=params)
+    assert -math.pi / 2 < course[0] < 0.0
