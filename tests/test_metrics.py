@@ -48,6 +48,13 @@ def straight_agent(
     )
 
 
+def avoiding_agent(
+    agent_id: str, start: tuple[float, float], goal: tuple[float, float]
+) -> AgentSpec:
+    """An agent running the default (Cauchy) guidance law."""
+    return AgentSpec(id=agent_id, start=start, goal=goal, airspeed=SPEED, protected_radius=30.0)
+
+
 def fly(
     agents: tuple[AgentSpec, ...],
     obstacles: tuple[ObstacleSpec, ...] = (),
@@ -274,12 +281,6 @@ def test_agent_metrics_of_straight_flight() -> None:
     assert agent.rms_roll_rate == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="source bug: simulate() interpolates time_to_goal to the closest approach to the "
-    "goal within the arrival step, not to the crossing of the goal radius, so a straight "
-    "approach is always reported at the end of the step",
-)
 def test_time_to_goal_is_interpolated_to_the_goal_radius_crossing() -> None:
     trajectory = fly((straight_agent("uav1", (0.0, 0.0), (600.0, 0.0), goal_radius=40.0),), dt=1.0)
     (agent,) = agent_metrics(trajectory)
@@ -305,8 +306,7 @@ def test_agent_metrics_of_an_unreached_agent() -> None:
 
 def test_agent_metrics_sees_the_turn_around_a_tower() -> None:
     # with the default Cauchy law the agent deviates: the figures must move off zero
-    agent = AgentSpec(id="uav1", start=(0.0, 0.0), goal=(1000.0, 0.0), airspeed=SPEED,
-                      protected_radius=30.0)  # fmt: skip
+    agent = avoiding_agent("uav1", (0.0, 0.0), (1000.0, 0.0))
     tower = ObstacleSpec(id="tower", position=(500.0, 5.0), protected_radius=30.0)
     (metrics,) = agent_metrics(fly((agent,), (tower,)))
     assert metrics.max_cross_track > 30.0
@@ -345,9 +345,7 @@ def test_scenario_metrics_totals() -> None:
 def test_scenario_metrics_reports_mixed_methods_and_unreached_agents() -> None:
     agents = (
         straight_agent("a", (0.0, 0.0), (1000.0, 0.0)),
-        AgentSpec(
-            id="b", start=(0.0, 500.0), goal=(1000.0, 500.0), airspeed=SPEED, protected_radius=30.0
-        ),  # fmt: skip
+        avoiding_agent("b", (0.0, 500.0), (1000.0, 500.0)),
     )
     summary = scenario_metrics(fly(agents, duration=10.0))
     assert summary.method == "mixed"
@@ -382,8 +380,7 @@ def test_metrics_to_dict_is_strict_json_even_for_an_unreached_agent_without_pair
 
 
 def test_metrics_to_dict_uses_file_units() -> None:
-    agent = AgentSpec(id="uav1", start=(0.0, 0.0), goal=(1000.0, 0.0), airspeed=SPEED,
-                      protected_radius=30.0)  # fmt: skip
+    agent = avoiding_agent("uav1", (0.0, 0.0), (1000.0, 0.0))
     tower = ObstacleSpec(id="tower", position=(500.0, 5.0), protected_radius=30.0)
     summary = scenario_metrics(fly((agent,), (tower,)))
     data = json.loads(json.dumps(metrics_to_dict(summary), allow_nan=False))
@@ -507,3 +504,12 @@ def test_atomic_path_success_moves_into_place_with_umask_permissions(tmp_path: P
     assert target.read_text(encoding="utf-8") == "hello\n"
     assert target.stat().st_mode & 0o777 == 0o644
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+
+
+@pytest.mark.parametrize("body_id", ["uav,1", '"uav1"'])
+def test_write_trajectory_csv_quotes_ids_that_need_it(tmp_path: Path, body_id: str) -> None:
+    trajectory = fly((straight_agent(body_id, (0.0, 0.0), (300.0, 0.0)),))
+    header, rows = read_csv(write_trajectory(trajectory, tmp_path / "t.csv"))
+    assert header == list(TRAJECTORY_COLUMNS)
+    assert {row["id"] for row in rows} == {body_id}
+    assert all(None not in row for row in rows)

@@ -180,3 +180,17 @@ def test_static_obstacle_is_avoided_by_a_moving_agent_that_starts_close() -> Non
         simulate(Scenario(name="close", duration=120.0, agents=(agent,), obstacles=(obstacle,)))
     )
     assert metrics.all_reached and metrics.violations == 0
+
+
+@pytest.mark.parametrize("name", ["head-on", "buildings-and-intruder"])
+def test_halving_dt_converges_on_a_scenario(name: str) -> None:
+    runs = {dt: simulate(load_scenario(name, [f"dt_s={dt}"])) for dt in (0.1, 0.05, 0.025)}
+    at_30_s = {dt: run.position[round(30.0 / dt), 0] for dt, run in runs.items()}
+    coarse = float(np.max(np.abs(at_30_s[0.1] - at_30_s[0.025])))
+    fine = float(np.max(np.abs(at_30_s[0.05] - at_30_s[0.025])))
+    assert fine < 0.1  # metres, after 30 s and 450 m of flight
+    assert fine < coarse
+    separations = {dt: scenario_metrics(run).min_separation for dt, run in runs.items()}
+    assert separations[0.05] == pytest.approx(separations[0.025], abs=0.05)
+    arrivals = {dt: float(run.time_to_goal[0]) for dt, run in runs.items()}
+    assert arrivals[0.05] == pytest.approx(arrivals[0.025], abs=0.1)

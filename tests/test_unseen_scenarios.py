@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from unseen import write_random_scenarios
+
 from wingfield.io import load_scenario
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import simulate

@@ -17,12 +17,12 @@ def _far_from(point: np.ndarray, others: list[np.ndarray], distance: float) -> b
 def random_scenario_text(rng: np.random.Generator, name: str) -> str:
     """A TOML scenario: 1-5 UAVs, 0-5 static obstacles, 0-2 intruders, in a 1.2 km square.
 
-    Airspeeds 12-25 m/s, protected radii 10-50 m (UAVs) and 5-60 m (obstacles), intruders
-    at 5-20 m/s aimed at a point on a UAV's straight path, starting clear of every UAV's
-    start by three radii plus 100 m. Starts and goals keep clear of
-    static obstacles by three radii plus 60 m and of each other by 150 m; goals are at
-    least 500 m from their start. When there is room, one static obstacle sits on a UAV's
-    straight path.
+    Airspeeds 12-25 m/s; protected radii 10-50 m (UAVs) and 5-60 m (obstacles). Intruders
+    fly at 5-20 m/s and slower than the UAV they meet (at most 0.9 of its airspeed), aimed
+    at a point on that UAV's straight path, and start clear of every UAV's start by three
+    radii plus 100 m. Starts and goals keep clear of static obstacles by three radii plus
+    60 m and of each other by 150 m; goals are at least 500 m from their start. When there
+    is room, one static obstacle sits on a UAV's straight path.
     """
     lines = [f'name = "{name}"', "duration_s = 500.0", ""]
     agents: list[tuple[np.ndarray, np.ndarray, float]] = []
@@ -74,7 +74,7 @@ def random_scenario_text(rng: np.random.Generator, name: str) -> str:
         fraction = rng.uniform(0.3, 0.7)
         meeting = start + fraction * (goal - start)
         meeting_time = fraction * float(np.linalg.norm(goal - start)) / speed
-        intruder_speed = float(rng.uniform(5.0, 20.0))
+        intruder_speed = float(rng.uniform(5.0, min(20.0, 0.9 * speed)))
         angle = float(rng.uniform(-math.pi, math.pi))
         velocity = intruder_speed * np.array([math.cos(angle), math.sin(angle)])
         position = meeting - velocity * meeting_time

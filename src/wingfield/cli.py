@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -76,7 +77,7 @@ def _write_outputs(
     from wingfield.io.results import metrics_to_dict, write_trajectory
     from wingfield.viz import plot_roll, plot_trajectories, save_figure
 
-    name = trajectory.scenario.name
+    name = _file_stem(trajectory.scenario.name)
     written = [
         save_figure(
             plot_trajectories(trajectory, metrics=metrics), out / f"{name}-trajectories.png"
@@ -90,6 +91,12 @@ def _write_outputs(
         ),
     ]
     return written
+
+
+def _file_stem(name: str) -> str:
+    """A scenario name made safe as the start of a file name inside the output folder."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip(".")
+    return stem or "scenario"
 
 
 def _summary_rows(results: Sequence[ScenarioMetrics]) -> str:
@@ -212,24 +219,23 @@ def _command_demo(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
+def _float_argument(text: str, *, positive: bool) -> float:
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    if not math.isfinite(value) or (positive and value <= 0.0):
+        kind = "a positive finite number" if positive else "finite"
+        raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}")
     return value
+
+
+def _positive_float(text: str) -> float:
+    return _float_argument(text, positive=True)
 
 
 def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    return value
+    return _float_argument(text, positive=False)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -173,13 +173,20 @@ def write_trajectory(
     return Path(path)
 
 
+def _quoted(value: str) -> str:
+    """CSV quoting (RFC 4180) for a text field that needs it."""
+    if any(character in value for character in ',"\r\n'):
+        return '"' + value.replace('"', '""') + '"'
+    return value
+
+
 def _text_columns(table: dict[str, np.ndarray]) -> list[list[str]]:
     """Each column as text: numbers with 12 significant digits, NaN as empty."""
     result = []
     for name in TRAJECTORY_COLUMNS:
         values = table[name]
         if values.dtype == object:
-            text = values.astype(str)
+            text = np.array([_quoted(str(value)) for value in values], dtype=object)
         elif values.dtype == bool:
             text = np.where(values, "true", "false")
         else:

@@ -265,6 +265,7 @@ _GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
     "khatib_influence": _GuidanceKey("khatib_influence", _number),
     "course_at_infinity_deg": _GuidanceKey("course_at_infinity", _degrees, _to_degrees),
     "k_path": _GuidanceKey("k_path", _number),
+    "reference_radius_m": _GuidanceKey("reference_radius", _number),
 }
 
 

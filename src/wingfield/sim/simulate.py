@@ -56,6 +56,21 @@ def closest_point_on_segment(start: FloatArray, end: FloatArray) -> tuple[FloatA
     return np.hypot(closest[..., 0], closest[..., 1]), fraction
 
 
+def _entry_fraction(offset: FloatArray, motion: FloatArray, radius: FloatArray) -> FloatArray:
+    """First fraction ``s`` of a step at which ``|offset + s motion|`` falls to ``radius``.
+
+    0 where the step starts inside the radius; meaningful only where the step does come
+    within it (the agents that arrive).
+    """
+    a = np.sum(motion * motion, axis=-1)
+    b = np.sum(offset * motion, axis=-1)
+    c = np.sum(offset * offset, axis=-1) - radius**2
+    discriminant = np.maximum(b * b - a * c, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.where(a > 0.0, (-b - np.sqrt(discriminant)) / a, 0.0)
+    return np.where(c <= 0.0, 0.0, np.clip(root, 0.0, 1.0))
+
+
 def _guidance_groups(scenario: Scenario) -> list[tuple[GuidanceParams, np.ndarray]]:
     groups: dict[GuidanceParams, list[int]] = {}
     for index, agent in enumerate(scenario.agents):
@@ -170,11 +185,11 @@ def simulate(
         commands[step] = command
         moved = coordinated_turn_step(state, command, vehicle, dt)
         new_state = _freeze(state, moved, active)
-        distance, fraction = closest_point_on_segment(
-            state.position - goal, new_state.position - goal
-        )
+        from_goal = state.position - goal
+        distance, _ = closest_point_on_segment(from_goal, new_state.position - goal)
         arrived = active & (distance <= goal_radius)
-        time_to_goal[arrived] = time + fraction[arrived] * dt
+        entry = _entry_fraction(from_goal, new_state.position - state.position, goal_radius)
+        time_to_goal[arrived] = time + entry[arrived] * dt
         reached |= arrived
         state = new_state
         active = active & ~arrived
