@@ -240,10 +240,8 @@ def bank_reversals(bank_command: FloatArray, deadband: float = DEFAULT_REVERSAL_
 
 def _agent_metrics(trajectory: Trajectory, index: int, deadband: float) -> AgentMetrics:
     agent = trajectory.scenario.agents[index]
-    flying = trajectory.active[:, index]
     # samples up to and including the one where the agent stopped
-    last = int(np.flatnonzero(flying)[-1]) + 1 if flying.any() else 0
-    last = min(last, trajectory.time.size - 1)
+    last = trajectory.last_flown_sample(index)
     path = trajectory.position[: last + 1, index]
     steps = np.diff(path, axis=0)
     length = float(np.sum(np.hypot(steps[:, 0], steps[:, 1])))

@@ -99,8 +99,7 @@ def trajectory_table(trajectory: Trajectory) -> dict[str, np.ndarray]:
     time = trajectory.time
     for index, agent in enumerate(trajectory.scenario.agents):
         flying = trajectory.active[:, index]
-        last = int(np.flatnonzero(flying)[-1]) + 1 if flying.any() else 0
-        rows = slice(0, min(last, time.size - 1) + 1)
+        rows = slice(0, trajectory.last_flown_sample(index) + 1)
         count = time[rows].size
         columns["time_s"].append(time[rows])
         columns["id"].append(np.full(count, agent.id, dtype=object))

@@ -83,6 +83,17 @@ class Trajectory:
         result: FloatArray = speed[None, :, None] * direction
         return result
 
+    def last_flown_sample(self, index: int) -> int:
+        """Index of agent ``index``'s last sample of flight: its arrival sample, if any.
+
+        The sample after its last active one (where it arrived), or the last sample of
+        the run if it never arrived.
+        """
+        flying = np.flatnonzero(self.active[:, index])
+        if flying.size == 0:
+            return 0
+        return min(int(flying[-1]) + 1, self.time.size - 1)
+
     @property
     def body_position(self) -> FloatArray:
         """Positions of all bodies, agents first, ``(T, N + M, 2)`` [m]."""

@@ -51,14 +51,6 @@ _DEFAULT_DPI = 120
 # --------------------------------------------------------------------------- helpers
 
 
-def _last_flown_sample(trajectory: Trajectory, index: int) -> int:
-    """Index of the last sample to draw for an agent: its last active one, plus arrival."""
-    flying = np.flatnonzero(trajectory.active[:, index])
-    if flying.size == 0:
-        return 0
-    return min(int(flying[-1]) + 1, trajectory.time.size - 1)
-
-
 def _agent_colours(count: int) -> list[Any]:
     matplotlib = require_matplotlib()
     if count <= 10:
@@ -278,7 +270,7 @@ def plot_trajectories(
 
     for index, agent in enumerate(scenario.agents):
         colour = colours[index]
-        last = _last_flown_sample(trajectory, index)
+        last = trajectory.last_flown_sample(index)
         path = trajectory.position[: last + 1, index]
         start = np.asarray(agent.start, dtype=np.float64)
         goal = np.asarray(agent.goal, dtype=np.float64)
@@ -471,7 +463,7 @@ def plot_roll(trajectory: Trajectory, *, title: str | None = None) -> Figure:
     colours = _agent_colours(trajectory.n_agents)
     handles: list[Any] = []
     for index, agent in enumerate(scenario.agents):
-        last = _last_flown_sample(trajectory, index)
+        last = trajectory.last_flown_sample(index)
         time = trajectory.time[: last + 1]
         (line,) = ax.plot(
             time,
