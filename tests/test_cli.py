@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
 import json
 import re
@@ -13,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from tables import read_csv
 
 from wingfield.cli import DEMO_SCENARIOS, EXIT_BAD_INPUT, main
 from wingfield.io import load_scenario
@@ -267,14 +267,6 @@ def test_run_without_json_prints_a_table(
     assert header.split()[:2] == ["scenario", "method"]
     assert set(rule.replace(" ", "")) == {"-"}
     assert row.split()[:4] == ["mini", "cauchy", "1/1", "0"]
-
-
-def read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    with path.open(newline="", encoding="utf-8") as handle:
-        reader = csv.DictReader(handle)
-        rows = list(reader)
-    assert reader.fieldnames is not None
-    return list(reader.fieldnames), rows
 
 
 def test_run_out_writes_figures_trajectory_and_summary(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -10,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tables import read_csv
 
 from wingfield.guidance import GuidanceParams
 from wingfield.io.atomic import atomic_path, write_text_atomic
@@ -399,14 +399,6 @@ def test_metrics_to_dict_uses_file_units() -> None:
 
 
 # --- write_trajectory ----------------------------------------------------------------------
-
-
-def read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    with path.open(newline="", encoding="utf-8") as handle:
-        reader = csv.DictReader(handle)
-        rows = list(reader)
-        assert reader.fieldnames is not None
-        return list(reader.fieldnames), rows
 
 
 def test_write_trajectory_csv_round_trip(tmp_path: Path) -> None:
