@@ -15,21 +15,27 @@ import wingfield
 PACKAGE_ROOT = Path(wingfield.__file__).resolve().parent
 
 #: Rank of each top-level component of the package: a module may import its own rank or lower.
-#: fields -> guidance -> models -> sim -> metrics -> io/viz -> cli, inner never imports outer.
+#: fields -> guidance -> models -> sim -> metrics -> campaign -> io/viz -> cli, inner never
+#: imports outer.
 RANKS = {
     "angles": 0,
     "_validation": 0,
+    "_atomic": 0,  # atomic file writes, for every layer that writes results
     "fields": 0,
     "guidance": 1,
     "models": 2,
+    "kernels": 3,  # compiled versions of fields, guidance and the model step
     "sim": 3,
     "metrics": 4,
-    "io": 5,
-    "viz": 5,
-    "scenarios": 5,  # data: the built-in scenario files that io reads
-    "cli": 6,
+    "campaign": 5,
+    "io": 6,
+    "viz": 6,
+    "scenarios": 6,  # data: the built-in scenario files that io reads
+    "bench": 7,
+    "commands": 7,  # the subcommands that cli.py registers
+    "cli": 7,
 }
-HEAVY = ("matplotlib", "scipy", "tqdm")
+HEAVY = ("matplotlib", "scipy", "tqdm", "numba", "pyarrow", "dask", "distributed")
 
 
 def module_name(path: Path) -> str:

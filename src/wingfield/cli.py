@@ -331,6 +331,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out", default="out", metavar="DIR", help="output folder (default out)")
     demo.set_defaults(handler=_command_demo)
+
+    from importlib import import_module
+
+    from wingfield.commands import COMMAND_MODULES
+
+    for name in COMMAND_MODULES:
+        import_module(f"wingfield.commands.{name}").add_parser(commands)
     return parser
 
 
