@@ -1,0 +1,266 @@
+"""Compiled pieces of one simulator step: guidance for one agent, the model, arrival.
+
+Each function mirrors the numpy code it replaces in :mod:`wingfield.guidance`,
+:mod:`wingfield.models.fixed_wing` and :mod:`wingfield.sim.simulate`, on scalars.
+The per-agent guidance parameters travel as rows of a float array; the column indices
+are the ``P_*`` constants below.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from wingfield.fields._vectors import FloatArray
+from wingfield.kernels._pair import guided_pair, wrap_scalar
+
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+# columns of the parameter rows
+P_LINEAR = 0  # 1: linear attraction, 0: bounded
+P_K_ATT = 1
+P_MAX_ATTRACTION = 2
+P_K_REP0 = 3
+P_GAMMA = 4
+P_GRADIENT = 5  # 1: gradient form, 0: paper form
+P_BAND = 6  # tie-break band (0: off)
+P_REFERENCE_RADIUS = 7
+P_HEADING_GAIN = 8
+P_MAX_BANK = 9
+P_REPEL = 10  # 1: Cauchy repulsion, 0: none
+PARAMETER_COLUMNS = 11
+
+
+@njit(cache=True, inline="always")
+def agent_force(
+    agent: int,
+    x: FloatArray,
+    y: FloatArray,
+    vx: FloatArray,
+    vy: FloatArray,
+    goal: FloatArray,
+    active: BoolArray,
+    params: FloatArray,
+    agent_radius: FloatArray,
+    agent_cutoff_squared: FloatArray,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    obstacle_cutoff_squared: FloatArray,
+    use_grid: bool,
+    cell_start: IntArray,
+    order: IntArray,
+    origin_x: float,
+    origin_y: float,
+    cell_size: float,
+    columns: int,
+    rows: int,
+) -> tuple[float, float]:
+    """Net force (attraction plus repulsion) on one agent, as :func:`guidance_commands`."""
+    row = params[agent]
+    own_x = x[agent]
+    own_y = y[agent]
+    own_vx = vx[agent]
+    own_vy = vy[agent]
+    pull_x = 2.0 * row[P_K_ATT] * (goal[agent, 0] - own_x)
+    pull_y = 2.0 * row[P_K_ATT] * (goal[agent, 1] - own_y)
+    if row[P_LINEAR] == 0.0:
+        size = math.hypot(pull_x, pull_y)
+        if size > row[P_MAX_ATTRACTION]:
+            scale = row[P_MAX_ATTRACTION] / size
+            pull_x *= scale
+            pull_y *= scale
+    push_x = 0.0
+    push_y = 0.0
+    if row[P_REPEL] != 0.0:
+        k_rep0 = row[P_K_REP0]
+        gamma = row[P_GAMMA]
+        gradient = row[P_GRADIENT] != 0.0
+        band = row[P_BAND]
+        reference = row[P_REFERENCE_RADIUS]
+        if use_grid:
+            column = min(columns - 1, max(0, int((own_x - origin_x) / cell_size)))
+            cell_row = min(rows - 1, max(0, int((own_y - origin_y) / cell_size)))
+            for near_row in range(max(0, cell_row - 1), min(rows, cell_row + 2)):
+                for near_column in range(max(0, column - 1), min(columns, column + 2)):
+                    cell = near_row * columns + near_column
+                    for slot in range(cell_start[cell], cell_start[cell + 1]):
+                        other = order[slot]
+                        dx = own_x - x[other]
+                        dy = own_y - y[other]
+                        fx, fy = guided_pair(
+                            dx,
+                            dy,
+                            own_vx - vx[other],
+                            own_vy - vy[other],
+                            agent_radius[other],
+                            k_rep0,
+                            gamma,
+                            gradient,
+                            band,
+                            reference,
+                        )
+                        near = dx * dx + dy * dy <= agent_cutoff_squared[other]
+                        push_x += fx if near else 0.0
+                        push_y += fy if near else 0.0
+        else:
+            for other in range(x.shape[0]):
+                # the agent itself gives exactly zero; inactive agents are masked
+                fx, fy = guided_pair(
+                    own_x - x[other],
+                    own_y - y[other],
+                    own_vx - vx[other],
+                    own_vy - vy[other],
+                    agent_radius[other],
+                    k_rep0,
+                    gamma,
+                    gradient,
+                    band,
+                    reference,
+                )
+                push_x += fx if active[other] else 0.0
+                push_y += fy if active[other] else 0.0
+        for obstacle in range(obstacle_position.shape[0]):
+            dx = own_x - obstacle_position[obstacle, 0]
+            dy = own_y - obstacle_position[obstacle, 1]
+            fx, fy = guided_pair(
+                dx,
+                dy,
+                own_vx - obstacle_velocity[obstacle, 0],
+                own_vy - obstacle_velocity[obstacle, 1],
+                obstacle_radius[obstacle],
+                k_rep0,
+                gamma,
+                gradient,
+                band,
+                reference,
+            )
+            near = dx * dx + dy * dy <= obstacle_cutoff_squared[obstacle]
+            push_x += fx if near else 0.0
+            push_y += fy if near else 0.0
+    return pull_x + push_x, pull_y + push_y
+
+
+@njit(cache=True, inline="always")
+def bank_from_force(
+    force_x: float,
+    force_y: float,
+    vx: float,
+    vy: float,
+    course: float,
+    airspeed: float,
+    heading_gain: float,
+    max_bank: float,
+    gravity: float,
+) -> float:
+    """:func:`course_command` then :func:`bank_command` for one agent."""
+    course_command = math.atan2(force_y, force_x)
+    if not math.hypot(force_x, force_y) > 0.0:
+        course_command = math.atan2(vy, vx)
+    error = wrap_scalar(course_command - course)
+    bank = math.atan(airspeed * heading_gain * error / gravity)
+    return min(max_bank, max(-max_bank, bank))
+
+
+@njit(cache=True, inline="always")
+def advance_agent(
+    agent: int,
+    position: FloatArray,
+    course: FloatArray,
+    bank: FloatArray,
+    roll_rate: FloatArray,
+    airspeed: FloatArray,
+    command: float,
+    transition: FloatArray,
+    substeps: int,
+    substep: float,
+    gravity: float,
+) -> None:
+    """:func:`coordinated_turn_step` for one agent, in place."""
+    m00 = transition[0]
+    m01 = transition[1]
+    m10 = transition[2]
+    m11 = transition[3]
+    speed = airspeed[agent]
+    turn_rate_scale = gravity / speed
+    x = position[agent, 0]
+    y = position[agent, 1]
+    heading = course[agent]
+    phi = bank[agent]
+    rate = roll_rate[agent]
+    tan_bank = math.tan(phi)
+    for _ in range(substeps):
+        error = phi - command
+        new_error = m00 * error + m01 * rate
+        rate = m10 * error + m11 * rate
+        phi = command + new_error
+        new_tan_bank = math.tan(phi)
+        turn = 0.5 * (tan_bank + new_tan_bank) * turn_rate_scale * substep
+        half_turn = 0.5 * turn
+        # numpy.sinc(half_turn / pi) = sin(half_turn) / half_turn
+        scaled = math.pi * (half_turn / math.pi)
+        sinc = math.sin(scaled) / scaled if scaled != 0.0 else 1.0
+        chord = speed * substep * sinc
+        direction = heading + half_turn
+        x += chord * math.cos(direction)
+        y += chord * math.sin(direction)
+        heading = heading + turn
+        tan_bank = new_tan_bank
+    position[agent, 0] = x
+    position[agent, 1] = y
+    course[agent] = wrap_scalar(heading)
+    bank[agent] = phi
+    roll_rate[agent] = rate
+
+
+@njit(cache=True, inline="always")
+def arrival(
+    old_x: float,
+    old_y: float,
+    new_x: float,
+    new_y: float,
+    goal_x: float,
+    goal_y: float,
+    radius: float,
+) -> tuple[bool, float]:
+    """Whether the step's track comes within ``radius`` of the goal, and the entry fraction.
+
+    :func:`closest_point_on_segment` and ``_entry_fraction`` of the simulator.
+    """
+    start_x = old_x - goal_x
+    start_y = old_y - goal_y
+    motion_x = (new_x - goal_x) - start_x
+    motion_y = (new_y - goal_y) - start_y
+    length_squared = motion_x * motion_x + motion_y * motion_y
+    fraction = 0.0
+    if length_squared > 0.0:
+        fraction = -(start_x * motion_x + start_y * motion_y) / length_squared
+    fraction = min(1.0, max(0.0, fraction))
+    closest = math.hypot(start_x + fraction * motion_x, start_y + fraction * motion_y)
+    arrived = closest <= radius
+    move_x = new_x - old_x
+    move_y = new_y - old_y
+    a = move_x * move_x + move_y * move_y
+    b = start_x * move_x + start_y * move_y
+    c = start_x * start_x + start_y * start_y - radius * radius
+    discriminant = max(b * b - a * c, 0.0)
+    root = (-b - math.sqrt(discriminant)) / a if a > 0.0 else 0.0
+    entry = 0.0 if c <= 0.0 else min(1.0, max(0.0, root))
+    return arrived, entry
+
+
+@njit(cache=True, inline="always")
+def segment_distance(start_x: float, start_y: float, end_x: float, end_y: float) -> float:
+    """Closest approach to the origin of a point moving linearly from start to end [m]."""
+    motion_x = end_x - start_x
+    motion_y = end_y - start_y
+    length_squared = motion_x * motion_x + motion_y * motion_y
+    fraction = 0.0
+    if length_squared > 0.0:
+        fraction = -(start_x * motion_x + start_y * motion_y) / length_squared
+    fraction = min(1.0, max(0.0, fraction))
+    return math.hypot(start_x + fraction * motion_x, start_y + fraction * motion_y)

@@ -1,0 +1,157 @@
+"""Neighbour search for large swarms: a uniform cell grid, built and queried in numba.
+
+Points are sorted into square cells of side at least the search radius (a counting
+sort: ``O(N)`` to build), so every neighbour within the radius lies in the 3 x 3 block
+of cells around a point. The grid is rebuilt every step. When the points are spread
+far apart the cells are enlarged so that there are never more than about ``4 N`` of
+them (memory stays ``O(N)`` whatever the spread).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from wingfield.fields._vectors import FloatArray, as_vectors
+
+__all__ = ["CellGrid", "build_cell_grid", "neighbour_pairs"]
+
+IntArray = NDArray[np.int64]
+#: ``(cell_start, order, origin_x, origin_y, cell_size, columns, rows)``.
+CellGrid = tuple[IntArray, IntArray, float, float, float, int, int]
+
+
+@njit(cache=True)
+def build_cell_grid(
+    x: FloatArray, y: FloatArray, include: NDArray[np.bool_], cell_size: float
+) -> CellGrid:
+    """Sort the included points into cells of side at least ``cell_size``.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (N,)
+        Coordinates [m], finite.
+    include : ndarray of bool, shape (N,)
+        Which points go into the grid.
+    cell_size : float
+        Smallest cell side [m], positive: the largest radius the grid can answer.
+
+    Returns
+    -------
+    cell_start : ndarray of int64, shape (cells + 1,)
+        The points of cell ``c`` are ``order[cell_start[c]:cell_start[c + 1]]``.
+    order : ndarray of int64, shape (included,)
+    origin_x, origin_y, cell_size : float
+        Lower-left corner of the grid and the cell side used [m].
+    columns, rows : int
+    """
+    count = x.shape[0]
+    low_x = np.inf
+    low_y = np.inf
+    high_x = -np.inf
+    high_y = -np.inf
+    included = 0
+    for index in range(count):
+        if include[index]:
+            included += 1
+            low_x = min(low_x, x[index])
+            low_y = min(low_y, y[index])
+            high_x = max(high_x, x[index])
+            high_y = max(high_y, y[index])
+    if included == 0:
+        low_x = low_y = high_x = high_y = 0.0
+    size = cell_size
+    columns = int((high_x - low_x) / size) + 1
+    rows = int((high_y - low_y) / size) + 1
+    limit = 4 * included + 16
+    if columns * rows > limit:
+        size = size * math.sqrt(columns * rows / limit) * 1.0001
+        columns = int((high_x - low_x) / size) + 1
+        rows = int((high_y - low_y) / size) + 1
+    cells = columns * rows
+    cell_of = np.empty(count, dtype=np.int64)
+    cell_start = np.zeros(cells + 1, dtype=np.int64)
+    for index in range(count):
+        if include[index]:
+            column = min(columns - 1, int((x[index] - low_x) / size))
+            row = min(rows - 1, int((y[index] - low_y) / size))
+            cell = row * columns + column
+            cell_of[index] = cell
+            cell_start[cell + 1] += 1
+    for cell in range(cells):
+        cell_start[cell + 1] += cell_start[cell]
+    fill = cell_start[:-1].copy()
+    order = np.empty(included, dtype=np.int64)
+    for index in range(count):
+        if include[index]:
+            cell = cell_of[index]
+            order[fill[cell]] = index
+            fill[cell] += 1
+    return cell_start, order, low_x, low_y, size, columns, rows
+
+
+@njit(cache=True)
+def _pairs(x: FloatArray, y: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
+    count = x.shape[0]
+    include = np.ones(count, dtype=np.bool_)
+    cell_start, order, origin_x, origin_y, size, columns, rows = build_cell_grid(
+        x, y, include, radius
+    )
+    firsts = []
+    seconds = []
+    limit = radius * radius
+    for index in range(count):
+        column = min(columns - 1, int((x[index] - origin_x) / size))
+        row = min(rows - 1, int((y[index] - origin_y) / size))
+        for near_row in range(max(0, row - 1), min(rows, row + 2)):
+            for near_column in range(max(0, column - 1), min(columns, column + 2)):
+                cell = near_row * columns + near_column
+                for slot in range(cell_start[cell], cell_start[cell + 1]):
+                    other = order[slot]
+                    if other <= index:
+                        continue
+                    dx = x[index] - x[other]
+                    dy = y[index] - y[other]
+                    if dx * dx + dy * dy <= limit:
+                        firsts.append(index)
+                        seconds.append(other)
+    first = np.empty(len(firsts), dtype=np.int64)
+    second = np.empty(len(seconds), dtype=np.int64)
+    for slot in range(len(firsts)):
+        first[slot] = firsts[slot]
+        second[slot] = seconds[slot]
+    return first, second
+
+
+def neighbour_pairs(points: ArrayLike, radius: float) -> IntArray:
+    """Every pair of points no farther apart than ``radius``.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        [m], finite.
+    radius : float
+        [m], positive.
+
+    Returns
+    -------
+    ndarray of int64, shape (P, 2)
+        Index pairs ``(i, j)`` with ``i < j``, sorted.
+    """
+    array = as_vectors(points, "points")
+    if array.ndim != 2:
+        raise ValueError(f"points must have shape (N, 2), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError("points must be finite")
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    first, second = _pairs(
+        np.ascontiguousarray(array[:, 0]), np.ascontiguousarray(array[:, 1]), float(radius)
+    )
+    pairs = np.stack((first, second), axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    result: IntArray = pairs[order]
+    return result
