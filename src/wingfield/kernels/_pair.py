@@ -80,7 +80,7 @@ def _cauchy_core(
     X = px * cos_theta + py * sin_theta
     Y = px * sin_theta - py * cos_theta
     xi = min(1.0, max(-1.0, -X * inverse_distance))
-    xi = xi if (moving and apart) else 0.0
+    xi = xi if (moving & apart) else 0.0
     k_rep = k_rep0 * (half_pi_sine(xi) + 1.0)
     inverse_a = 1.0 / (b * (MAJOR_AXIS_OFFSET + xi))
     inverse_b = 1.0 / b
@@ -90,12 +90,10 @@ def _cauchy_core(
     amplitude = 2.0 * k_rep * inverse_u
     along = x_scaled * inverse_u * inverse_a
     across = y_scaled * inverse_u * inverse_b
-    if gradient:
-        force_x = amplitude * (along * cos_theta + across * sin_theta)
-        force_y = amplitude * (along * sin_theta - across * cos_theta)
-    else:
-        force_x = -amplitude * (along * cos_theta + across * sin_theta)
-        force_y = -amplitude * (along * sin_theta + across * cos_theta)
+    # gradient: (+, -); paper: (-, +) on the x term and the Y cos term
+    sign = 1.0 if gradient else -1.0
+    force_x = sign * amplitude * (along * cos_theta + across * sin_theta)
+    force_y = sign * amplitude * (along * sin_theta - sign * across * cos_theta)
     # only far beyond any body can the terms above overflow; the force there is zero
     force_x = force_x if abs(force_x) <= _LARGEST else 0.0
     force_y = force_y if abs(force_y) <= _LARGEST else 0.0
@@ -151,22 +149,19 @@ def guided_pair(
     inverse_speed = 1.0 / (speed if moving else 1.0)
     cos_v = vx * inverse_speed
     sin_v = vy * inverse_speed
-    if band > 0.0:
-        distance = math.sqrt(px * px + py * py)
-        inverse_distance = 1.0 / (distance if distance > 0.0 else 1.0)
-        xi = -(px * cos_v + py * sin_v) * inverse_distance
-        lateral = px * sin_v - py * cos_v
-        edge = band * b
-        inside = moving and xi > 0.0 and abs(lateral) < edge
-        shift = edge - lateral if inside else 0.0
-        px = px + shift * sin_v
-        py = py - shift * cos_v
+    # the tie-break, without branches (band = 0 gives a zero shift)
+    distance = math.sqrt(px * px + py * py)
+    inverse_distance = 1.0 / (distance if distance > 0.0 else 1.0)
+    xi = -(px * cos_v + py * sin_v) * inverse_distance
+    lateral = px * sin_v - py * cos_v
+    edge = band * b
+    inside = moving & (xi > 0.0) & (abs(lateral) < edge)
+    shift = edge - lateral if inside else 0.0
+    px = px + shift * sin_v
+    py = py - shift * cos_v
     force_x, force_y = _cauchy_core(px, py, moving, cos_v, sin_v, b, k_rep0, gamma, gradient)
-    if reference_radius > 0.0:
-        scale = max(1.0, b / reference_radius)
-        force_x *= scale
-        force_y *= scale
-    return force_x, force_y
+    scale = max(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
+    return force_x * scale, force_y * scale
 
 
 @njit(cache=True, inline="always")
@@ -176,3 +171,67 @@ def wrap_scalar(angle: float) -> float:
     if wrapped >= math.pi:
         wrapped -= _TWO_PI
     return wrapped
+
+
+@njit(cache=True, inline="always")
+def small_sin_cos_sinc(x: float) -> tuple[float, float, float]:
+    """``sin(x)``, ``cos(x)`` and ``sin(x) / x`` for ``|x| <= 0.5``, as polynomials.
+
+    Taylor series to degree 14-15 (remainder below 3e-17 on that interval).
+    """
+    x2 = x * x
+    sinc = 1.0 + x2 * (
+        -1.0 / 6.0
+        + x2
+        * (
+            1.0 / 120.0
+            + x2
+            * (
+                -1.0 / 5040.0
+                + x2 * (1.0 / 362880.0 + x2 * (-1.0 / 39916800.0 + x2 * (1.0 / 6227020800.0)))
+            )
+        )
+    )
+    cosine = 1.0 + x2 * (
+        -0.5
+        + x2
+        * (
+            1.0 / 24.0
+            + x2
+            * (
+                -1.0 / 720.0
+                + x2
+                * (
+                    1.0 / 40320.0
+                    + x2
+                    * (-1.0 / 3628800.0 + x2 * (1.0 / 479001600.0 + x2 * (-1.0 / 87178291200.0)))
+                )
+            )
+        )
+    )
+    return x * sinc, cosine, sinc
+
+
+@njit(cache=True, inline="always")
+def bank_tangent(phi: float) -> float:
+    """``tan(phi)`` for ``|phi| <= 1.3`` rad, from Taylor polynomials of sin and cos.
+
+    ``sin(phi) = half_pi_sine(phi / (pi / 2))`` (error below 3e-16) and cos to degree 22.
+    """
+    x2 = phi * phi
+    cosine = 1.0
+    term = 1.0
+    # cos: sum of (-1)^n x^(2n) / (2n)!, n up to 11, in Horner form
+    cosine = -1.0 / 1124000727777607680000.0
+    cosine = 1.0 / 2432902008176640000.0 + x2 * cosine
+    cosine = -1.0 / 6402373705728000.0 + x2 * cosine
+    cosine = 1.0 / 20922789888000.0 + x2 * cosine
+    cosine = -1.0 / 87178291200.0 + x2 * cosine
+    cosine = 1.0 / 479001600.0 + x2 * cosine
+    cosine = -1.0 / 3628800.0 + x2 * cosine
+    cosine = 1.0 / 40320.0 + x2 * cosine
+    cosine = -1.0 / 720.0 + x2 * cosine
+    cosine = 1.0 / 24.0 + x2 * cosine
+    cosine = -0.5 + x2 * cosine
+    cosine = term + x2 * cosine
+    return half_pi_sine(phi * (2.0 / math.pi)) / cosine

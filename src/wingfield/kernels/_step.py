@@ -36,38 +36,77 @@ PARAMETER_COLUMNS = 11
 
 
 @njit(cache=True, inline="always")
+def repulsion_range(
+    own_x: float,
+    own_y: float,
+    own_vx: float,
+    own_vy: float,
+    body_x: FloatArray,
+    body_y: FloatArray,
+    body_vx: FloatArray,
+    body_vy: FloatArray,
+    body_radius: FloatArray,
+    body_cutoff_squared: FloatArray,
+    k_rep0: float,
+    gamma: float,
+    gradient: bool,
+    band: float,
+    reference: float,
+) -> tuple[float, float]:
+    """Sum of the guided repulsion of the given bodies on one agent (within their cutoff).
+
+    One loop over contiguous arrays without branches, which the compiler vectorises.
+    """
+    push_x = 0.0
+    push_y = 0.0
+    for other in range(body_x.shape[0]):
+        dx = own_x - body_x[other]
+        dy = own_y - body_y[other]
+        fx, fy = guided_pair(
+            dx, dy, own_vx - body_vx[other], own_vy - body_vy[other], body_radius[other],
+            k_rep0, gamma, gradient, band, reference,
+        )  # fmt: skip
+        near = dx * dx + dy * dy <= body_cutoff_squared[other]
+        push_x += fx if near else 0.0
+        push_y += fy if near else 0.0
+    return push_x, push_y
+
+
+@njit(cache=True, inline="always")
 def agent_force(
-    agent: int,
-    x: FloatArray,
-    y: FloatArray,
-    vx: FloatArray,
-    vy: FloatArray,
-    goal: FloatArray,
-    active: BoolArray,
-    params: FloatArray,
-    agent_radius: FloatArray,
-    agent_cutoff_squared: FloatArray,
+    own_x: float,
+    own_y: float,
+    own_vx: float,
+    own_vy: float,
+    goal_x: float,
+    goal_y: float,
+    row: FloatArray,
+    body_x: FloatArray,
+    body_y: FloatArray,
+    body_vx: FloatArray,
+    body_vy: FloatArray,
+    body_radius: FloatArray,
+    body_cutoff_squared: FloatArray,
     obstacle_position: FloatArray,
     obstacle_velocity: FloatArray,
     obstacle_radius: FloatArray,
     obstacle_cutoff_squared: FloatArray,
     use_grid: bool,
     cell_start: IntArray,
-    order: IntArray,
     origin_x: float,
     origin_y: float,
     cell_size: float,
     columns: int,
     rows: int,
 ) -> tuple[float, float]:
-    """Net force (attraction plus repulsion) on one agent, as :func:`guidance_commands`."""
-    row = params[agent]
-    own_x = x[agent]
-    own_y = y[agent]
-    own_vx = vx[agent]
-    own_vy = vy[agent]
-    pull_x = 2.0 * row[P_K_ATT] * (goal[agent, 0] - own_x)
-    pull_y = 2.0 * row[P_K_ATT] * (goal[agent, 1] - own_y)
+    """Net force (attraction plus repulsion) on one agent, as :func:`guidance_commands`.
+
+    ``body_*`` are the flying agents (the agent itself may be among them: it adds
+    exactly zero), in the order of the cell grid when ``use_grid``; then only the 3 x 3
+    cells around the agent are visited, and bodies beyond their cutoff are skipped.
+    """
+    pull_x = 2.0 * row[P_K_ATT] * (goal_x - own_x)
+    pull_y = 2.0 * row[P_K_ATT] * (goal_y - own_y)
     if row[P_LINEAR] == 0.0:
         size = math.hypot(pull_x, pull_y)
         if size > row[P_MAX_ATTRACTION]:
@@ -86,59 +125,31 @@ def agent_force(
             column = min(columns - 1, max(0, int((own_x - origin_x) / cell_size)))
             cell_row = min(rows - 1, max(0, int((own_y - origin_y) / cell_size)))
             for near_row in range(max(0, cell_row - 1), min(rows, cell_row + 2)):
-                for near_column in range(max(0, column - 1), min(columns, column + 2)):
-                    cell = near_row * columns + near_column
-                    for slot in range(cell_start[cell], cell_start[cell + 1]):
-                        other = order[slot]
-                        dx = own_x - x[other]
-                        dy = own_y - y[other]
-                        fx, fy = guided_pair(
-                            dx,
-                            dy,
-                            own_vx - vx[other],
-                            own_vy - vy[other],
-                            agent_radius[other],
-                            k_rep0,
-                            gamma,
-                            gradient,
-                            band,
-                            reference,
-                        )
-                        near = dx * dx + dy * dy <= agent_cutoff_squared[other]
-                        push_x += fx if near else 0.0
-                        push_y += fy if near else 0.0
+                low = near_row * columns + max(0, column - 1)
+                high = near_row * columns + min(columns, column + 2)
+                # the cells of one grid row are contiguous in the sorted bodies
+                first = cell_start[low]
+                last = cell_start[high]
+                fx, fy = repulsion_range(
+                    own_x, own_y, own_vx, own_vy, body_x[first:last], body_y[first:last],
+                    body_vx[first:last], body_vy[first:last], body_radius[first:last],
+                    body_cutoff_squared[first:last], k_rep0, gamma, gradient, band, reference,
+                )  # fmt: skip
+                push_x += fx
+                push_y += fy
         else:
-            for other in range(x.shape[0]):
-                # the agent itself gives exactly zero; inactive agents are masked
-                fx, fy = guided_pair(
-                    own_x - x[other],
-                    own_y - y[other],
-                    own_vx - vx[other],
-                    own_vy - vy[other],
-                    agent_radius[other],
-                    k_rep0,
-                    gamma,
-                    gradient,
-                    band,
-                    reference,
-                )
-                push_x += fx if active[other] else 0.0
-                push_y += fy if active[other] else 0.0
+            push_x, push_y = repulsion_range(
+                own_x, own_y, own_vx, own_vy, body_x, body_y, body_vx, body_vy,
+                body_radius, body_cutoff_squared, k_rep0, gamma, gradient, band, reference,
+            )  # fmt: skip
         for obstacle in range(obstacle_position.shape[0]):
             dx = own_x - obstacle_position[obstacle, 0]
             dy = own_y - obstacle_position[obstacle, 1]
             fx, fy = guided_pair(
-                dx,
-                dy,
-                own_vx - obstacle_velocity[obstacle, 0],
-                own_vy - obstacle_velocity[obstacle, 1],
-                obstacle_radius[obstacle],
-                k_rep0,
-                gamma,
-                gradient,
-                band,
-                reference,
-            )
+                dx, dy, own_vx - obstacle_velocity[obstacle, 0],
+                own_vy - obstacle_velocity[obstacle, 1], obstacle_radius[obstacle],
+                k_rep0, gamma, gradient, band, reference,
+            )  # fmt: skip
             near = dx * dx + dy * dy <= obstacle_cutoff_squared[obstacle]
             push_x += fx if near else 0.0
             push_y += fy if near else 0.0

@@ -28,12 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from wingfield.angles import wrap_angle
 from wingfield.fields._vectors import FloatArray
 from wingfield.guidance import GuidanceParams
 from wingfield.kernels import _step
+from wingfield.kernels._pair import bank_tangent, small_sin_cos_sinc, wrap_scalar
 from wingfield.kernels._step import (
     PARAMETER_COLUMNS,
     advance_agent,
@@ -43,7 +44,7 @@ from wingfield.kernels._step import (
     segment_distance,
 )
 from wingfield.kernels.cutoff import cutoff_radius
-from wingfield.kernels.neighbours import build_cell_grid
+from wingfield.kernels.neighbours import CellGrid, build_cell_grid
 from wingfield.models.fixed_wing import FixedWingParams, roll_transition_matrix
 from wingfield.sim.scenario import Scenario
 from wingfield.sim.trajectory import Trajectory
@@ -53,6 +54,7 @@ __all__ = [
     "EncounterBatch",
     "fly_encounters",
     "guidance_parameter_row",
+    "one_uav_command",
     "simulate_compiled",
 ]
 
@@ -93,12 +95,190 @@ def guidance_parameter_row(params: GuidanceParams) -> FloatArray:
     return row
 
 
-@njit(cache=True, parallel=True, fastmath=_REASSOCIATE)
-def _commands(
+#: Agents per block of the parallel step (the model step vectorises across a block).
+_BLOCK = 256
+#: Partners recorded per agent per step by the separation check (more are counted).
+_PARTNERS = 8
+
+
+@njit(cache=True, inline="always")
+def _advance_block(
+    first: int,
+    last: int,
     position: FloatArray,
     course: FloatArray,
+    bank: FloatArray,
+    roll_rate: FloatArray,
+    velocity: FloatArray,
+    airspeed: FloatArray,
+    command: FloatArray,
+    active: BoolArray,
+    goal: FloatArray,
+    goal_radius: FloatArray,
+    transition: FloatArray,
+    substeps: int,
+    substep: float,
+    gravity: float,
+    arrived: BoolArray,
+    entry: FloatArray,
+    polynomial: bool,
+) -> None:
+    """:func:`coordinated_turn_step`, freezing and arrival for agents ``first:last``."""
+    m00 = transition[0]
+    m01 = transition[1]
+    m10 = transition[2]
+    m11 = transition[3]
+    size = last - first
+    old_x = position[first:last, 0].copy()
+    old_y = position[first:last, 1].copy()
+    if not polynomial:
+        for agent in range(first, last):
+            if active[agent]:
+                advance_agent(
+                    agent, position, course, bank, roll_rate, airspeed, command[agent],
+                    transition, substeps, substep, gravity,
+                )  # fmt: skip
+    else:
+        # substeps outside, agents inside: the inner loop vectorises across agents
+        x = old_x.copy()
+        y = old_y.copy()
+        heading = course[first:last].copy()
+        phi = bank[first:last].copy()
+        rate = roll_rate[first:last].copy()
+        held = command[first:last]
+        step_length = np.empty(size)
+        turn_scale = np.empty(size)
+        cos_heading = np.empty(size)
+        sin_heading = np.empty(size)
+        tan_bank = np.empty(size)
+        for slot in range(size):
+            agent = first + slot
+            step_length[slot] = airspeed[agent] * substep
+            turn_scale[slot] = gravity / airspeed[agent] * substep
+            cos_heading[slot] = math.cos(heading[slot])
+            sin_heading[slot] = math.sin(heading[slot])
+            tan_bank[slot] = bank_tangent(phi[slot])
+        for _ in range(substeps):
+            for slot in range(size):
+                error = phi[slot] - held[slot]
+                new_error = m00 * error + m01 * rate[slot]
+                rate[slot] = m10 * error + m11 * rate[slot]
+                phi[slot] = held[slot] + new_error
+                new_tan = bank_tangent(phi[slot])
+                turn = 0.5 * (tan_bank[slot] + new_tan) * turn_scale[slot]
+                half_sin, half_cos, sinc = small_sin_cos_sinc(0.5 * turn)
+                chord = step_length[slot] * sinc
+                # the chord runs along the heading plus half the turn; then it turns fully
+                c = cos_heading[slot]
+                s = sin_heading[slot]
+                direction_cos = c * half_cos - s * half_sin
+                direction_sin = s * half_cos + c * half_sin
+                x[slot] += chord * direction_cos
+                y[slot] += chord * direction_sin
+                cos_heading[slot] = direction_cos * half_cos - direction_sin * half_sin
+                sin_heading[slot] = direction_sin * half_cos + direction_cos * half_sin
+                heading[slot] = heading[slot] + turn
+                tan_bank[slot] = new_tan
+        for slot in range(size):
+            agent = first + slot
+            if active[agent]:
+                position[agent, 0] = x[slot]
+                position[agent, 1] = y[slot]
+                course[agent] = wrap_scalar(heading[slot])
+                bank[agent] = phi[slot]
+                roll_rate[agent] = rate[slot]
+    for slot in range(size):
+        agent = first + slot
+        arrived[agent] = False
+        entry[agent] = 0.0
+        if active[agent]:
+            velocity[agent, 0] = airspeed[agent] * math.cos(course[agent])
+            velocity[agent, 1] = airspeed[agent] * math.sin(course[agent])
+            reached, fraction = arrival(
+                old_x[slot], old_y[slot], position[agent, 0], position[agent, 1],
+                goal[agent, 0], goal[agent, 1], goal_radius[agent],
+            )  # fmt: skip
+            arrived[agent] = reached
+            entry[agent] = fraction
+
+
+@njit(cache=True, inline="always")
+def _separation_scan(
+    agent: int,
+    previous_position: FloatArray,
+    previous_active: BoolArray,
+    current_position: FloatArray,
+    agent_radius: FloatArray,
+    previous_obstacles: FloatArray,
+    current_obstacles: FloatArray,
+    obstacle_radius: FloatArray,
+    cell_start: IntArray,
+    order: IntArray,
+    origin_x: float,
+    origin_y: float,
+    cell_size: float,
+    columns: int,
+    rows: int,
+    partners: IntArray,
+    partner_count: IntArray,
+    closest_ratio: FloatArray,
+) -> None:
+    """Closest approach, within the step from ``previous`` to ``current``, of ``agent`` to
+    every later agent and every obstacle (the metrics' definition); pairs closer than
+    their protected radius go to ``partners[agent]``."""
+    count = previous_position.shape[0]
+    found = 0
+    best = np.inf
+    start_x = previous_position[agent, 0]
+    start_y = previous_position[agent, 1]
+    end_x = current_position[agent, 0]
+    end_y = current_position[agent, 1]
+    column = min(columns - 1, max(0, int((start_x - origin_x) / cell_size)))
+    row = min(rows - 1, max(0, int((start_y - origin_y) / cell_size)))
+    for near_row in range(max(0, row - 1), min(rows, row + 2)):
+        low = near_row * columns + max(0, column - 1)
+        high = near_row * columns + min(columns, column + 2)
+        for slot in range(cell_start[low], cell_start[high]):
+            other = order[slot]
+            if other <= agent:
+                continue
+            distance = segment_distance(
+                start_x - previous_position[other, 0],
+                start_y - previous_position[other, 1],
+                end_x - current_position[other, 0],
+                end_y - current_position[other, 1],
+            )
+            radius = max(agent_radius[agent], agent_radius[other])
+            best = min(best, distance / radius)
+            if distance < radius:
+                if found < partners.shape[1]:
+                    partners[agent, found] = other
+                found += 1
+    for obstacle in range(previous_obstacles.shape[0]):
+        distance = segment_distance(
+            start_x - previous_obstacles[obstacle, 0],
+            start_y - previous_obstacles[obstacle, 1],
+            end_x - current_obstacles[obstacle, 0],
+            end_y - current_obstacles[obstacle, 1],
+        )
+        best = min(best, distance / obstacle_radius[obstacle])
+        if distance < obstacle_radius[obstacle]:
+            if found < partners.shape[1]:
+                partners[agent, found] = count + obstacle
+            found += 1
+    partner_count[agent] = found
+    closest_ratio[agent] = best
+
+
+def _swarm_step_source(
+    position: FloatArray,
+    course: FloatArray,
+    bank: FloatArray,
+    roll_rate: FloatArray,
+    velocity: FloatArray,
     airspeed: FloatArray,
     goal: FloatArray,
+    goal_radius: FloatArray,
     active: BoolArray,
     params: FloatArray,
     agent_radius: FloatArray,
@@ -115,119 +295,108 @@ def _commands(
     cell_size: float,
     columns: int,
     rows: int,
-    gravity: float,
-) -> FloatArray:
-    count = position.shape[0]
-    x = np.empty(count)
-    y = np.empty(count)
-    vx = np.empty(count)
-    vy = np.empty(count)
-    for agent in prange(count):
-        x[agent] = position[agent, 0]
-        y[agent] = position[agent, 1]
-        vx[agent] = airspeed[agent] * math.cos(course[agent])
-        vy[agent] = airspeed[agent] * math.sin(course[agent])
-    command = np.zeros(count)
-    for agent in prange(count):
-        if not active[agent]:
-            continue
-        force_x, force_y = agent_force(
-            agent,
-            x,
-            y,
-            vx,
-            vy,
-            goal,
-            active,
-            params,
-            agent_radius,
-            agent_cutoff_squared,
-            obstacle_position,
-            obstacle_velocity,
-            obstacle_radius,
-            obstacle_cutoff_squared,
-            use_grid,
-            cell_start,
-            order,
-            origin_x,
-            origin_y,
-            cell_size,
-            columns,
-            rows,
-        )
-        command[agent] = bank_from_force(
-            force_x,
-            force_y,
-            vx[agent],
-            vy[agent],
-            course[agent],
-            airspeed[agent],
-            params[agent, _step.P_HEADING_GAIN],
-            params[agent, _step.P_MAX_BANK],
-            gravity,
-        )
-    return command
-
-
-@njit(cache=True, parallel=True)
-def _advance(
-    position: FloatArray,
-    course: FloatArray,
-    bank: FloatArray,
-    roll_rate: FloatArray,
-    airspeed: FloatArray,
-    command: FloatArray,
-    active: BoolArray,
-    goal: FloatArray,
-    goal_radius: FloatArray,
     transition: FloatArray,
     substeps: int,
     substep: float,
+    polynomial: bool,
     gravity: float,
+    command: FloatArray,
     arrived: BoolArray,
     entry: FloatArray,
+    check: bool,
+    previous_position: FloatArray,
+    previous_active: BoolArray,
+    previous_obstacles: FloatArray,
+    current_position: FloatArray,
+    check_cell_start: IntArray,
+    check_order: IntArray,
+    check_origin_x: float,
+    check_origin_y: float,
+    check_cell_size: float,
+    check_columns: int,
+    check_rows: int,
+    partners: IntArray,
+    partner_count: IntArray,
+    closest_ratio: FloatArray,
 ) -> None:
-    for agent in prange(position.shape[0]):
-        arrived[agent] = False
-        entry[agent] = 0.0
-        if not active[agent]:
-            continue
-        old_x = position[agent, 0]
-        old_y = position[agent, 1]
-        advance_agent(
-            agent,
-            position,
-            course,
-            bank,
-            roll_rate,
-            airspeed,
-            command[agent],
-            transition,
-            substeps,
-            substep,
-            gravity,
-        )
-        reached, fraction = arrival(
-            old_x,
-            old_y,
-            position[agent, 0],
-            position[agent, 1],
-            goal[agent, 0],
-            goal[agent, 1],
-            goal_radius[agent],
-        )
-        arrived[agent] = reached
-        entry[agent] = fraction
+    """One whole step: every command from one snapshot, then every agent moves.
+
+    The snapshot of the flying agents is gathered into grid order first (so that each
+    agent's neighbours are contiguous), the commands follow in parallel over agents,
+    then the model in parallel over blocks. With ``check``, the separation over the
+    *previous* step (from ``previous_position`` to ``current_position``) is scanned in
+    the same pass as the commands.
+    """
+    included = order.shape[0]
+    body_x = np.empty(included)
+    body_y = np.empty(included)
+    body_vx = np.empty(included)
+    body_vy = np.empty(included)
+    body_radius = np.empty(included)
+    body_cutoff_squared = np.empty(included)
+    for slot in range(included):
+        other = order[slot]
+        body_x[slot] = position[other, 0]
+        body_y[slot] = position[other, 1]
+        body_vx[slot] = velocity[other, 0]
+        body_vy[slot] = velocity[other, 1]
+        body_radius[slot] = agent_radius[other]
+        body_cutoff_squared[slot] = agent_cutoff_squared[other]
+    count = position.shape[0]
+    for agent in prange(count):
+        command[agent] = 0.0
+        if check:
+            partner_count[agent] = 0
+            closest_ratio[agent] = np.inf
+            if previous_active[agent]:
+                _separation_scan(
+                    agent, previous_position, previous_active, current_position,
+                    agent_radius, previous_obstacles, obstacle_position, obstacle_radius,
+                    check_cell_start, check_order, check_origin_x, check_origin_y,
+                    check_cell_size, check_columns, check_rows, partners, partner_count,
+                    closest_ratio,
+                )  # fmt: skip
+        if active[agent]:
+            force_x, force_y = agent_force(
+                position[agent, 0], position[agent, 1], velocity[agent, 0],
+                velocity[agent, 1], goal[agent, 0], goal[agent, 1], params[agent], body_x,
+                body_y, body_vx, body_vy, body_radius, body_cutoff_squared,
+                obstacle_position, obstacle_velocity, obstacle_radius,
+                obstacle_cutoff_squared, use_grid, cell_start, origin_x, origin_y,
+                cell_size, columns, rows,
+            )  # fmt: skip
+            command[agent] = bank_from_force(
+                force_x, force_y, velocity[agent, 0], velocity[agent, 1], course[agent],
+                airspeed[agent], params[agent, _step.P_HEADING_GAIN],
+                params[agent, _step.P_MAX_BANK], gravity,
+            )  # fmt: skip
+    blocks = (count + _BLOCK - 1) // _BLOCK
+    for block in prange(blocks):
+        first = block * _BLOCK
+        last = min(count, first + _BLOCK)
+        _advance_block(
+            first, last, position, course, bank, roll_rate, velocity, airspeed, command,
+            active, goal, goal_radius, transition, substeps, substep, gravity, arrived,
+            entry, polynomial,
+        )  # fmt: skip
 
 
-@njit(cache=True)
-def _violations(
-    old_position: FloatArray,
-    new_position: FloatArray,
-    active: BoolArray,
+#: One step in parallel over blocks of agents, and the same compiled without threads
+#: (for small swarms, where waking threads costs more than it saves).
+_swarm_step_parallel = njit(cache=True, parallel=True, fastmath=_REASSOCIATE)(_swarm_step_source)
+_swarm_step_serial = njit(cache=True, fastmath=_REASSOCIATE)(_swarm_step_source)
+#: Swarms smaller than this step without threads.
+PARALLEL_FROM = 2 * _BLOCK
+
+
+@njit(cache=True, parallel=True)
+def _separation_only(
+    previous_position: FloatArray,
+    previous_active: BoolArray,
+    current_position: FloatArray,
     agent_radius: FloatArray,
-    old_obstacles: FloatArray,
-    new_obstacles: FloatArray,
+    previous_obstacles: FloatArray,
+    current_obstacles: FloatArray,
     obstacle_radius: FloatArray,
     cell_start: IntArray,
     order: IntArray,
@@ -236,59 +405,20 @@ def _violations(
     cell_size: float,
     columns: int,
     rows: int,
-) -> tuple[IntArray, IntArray, FloatArray]:
-    """Pairs closer than their protected radius within this step (metrics' definition).
-
-    Also returns each agent's smallest separation over its protected radius this step
-    (among the pairs the grid reaches: within one cell of it).
-    """
-    count = old_position.shape[0]
-    firsts = []
-    seconds = []
-    closest_ratio = np.full(count, np.inf)
-    for agent in range(count):
-        if not active[agent]:
-            continue
-        column = min(columns - 1, max(0, int((old_position[agent, 0] - origin_x) / cell_size)))
-        row = min(rows - 1, max(0, int((old_position[agent, 1] - origin_y) / cell_size)))
-        for near_row in range(max(0, row - 1), min(rows, row + 2)):
-            for near_column in range(max(0, column - 1), min(columns, column + 2)):
-                cell = near_row * columns + near_column
-                for slot in range(cell_start[cell], cell_start[cell + 1]):
-                    other = order[slot]
-                    if other <= agent:
-                        continue
-                    distance = segment_distance(
-                        old_position[agent, 0] - old_position[other, 0],
-                        old_position[agent, 1] - old_position[other, 1],
-                        new_position[agent, 0] - new_position[other, 0],
-                        new_position[agent, 1] - new_position[other, 1],
-                    )
-                    radius = max(agent_radius[agent], agent_radius[other])
-                    ratio = distance / radius
-                    closest_ratio[agent] = min(closest_ratio[agent], ratio)
-                    closest_ratio[other] = min(closest_ratio[other], ratio)
-                    if distance < radius:
-                        firsts.append(agent)
-                        seconds.append(other)
-        for obstacle in range(old_obstacles.shape[0]):
-            distance = segment_distance(
-                old_position[agent, 0] - old_obstacles[obstacle, 0],
-                old_position[agent, 1] - old_obstacles[obstacle, 1],
-                new_position[agent, 0] - new_obstacles[obstacle, 0],
-                new_position[agent, 1] - new_obstacles[obstacle, 1],
-            )
-            ratio = distance / obstacle_radius[obstacle]
-            closest_ratio[agent] = min(closest_ratio[agent], ratio)
-            if distance < obstacle_radius[obstacle]:
-                firsts.append(agent)
-                seconds.append(count + obstacle)
-    first = np.empty(len(firsts), dtype=np.int64)
-    second = np.empty(len(seconds), dtype=np.int64)
-    for slot in range(len(firsts)):
-        first[slot] = firsts[slot]
-        second[slot] = seconds[slot]
-    return first, second, closest_ratio
+    partners: IntArray,
+    partner_count: IntArray,
+    closest_ratio: FloatArray,
+) -> None:
+    for agent in prange(previous_position.shape[0]):
+        partner_count[agent] = 0
+        closest_ratio[agent] = np.inf
+        if previous_active[agent]:
+            _separation_scan(
+                agent, previous_position, previous_active, current_position, agent_radius,
+                previous_obstacles, current_obstacles, obstacle_radius, cell_start, order,
+                origin_x, origin_y, cell_size, columns, rows, partners, partner_count,
+                closest_ratio,
+            )  # fmt: skip
 
 
 def _transition(vehicle: FixedWingParams, dt: float) -> tuple[FloatArray, int, float]:
@@ -296,6 +426,25 @@ def _transition(vehicle: FixedWingParams, dt: float) -> tuple[FloatArray, int, f
     substep = dt / substeps
     matrix = roll_transition_matrix(vehicle, substep)
     return np.ascontiguousarray(matrix.reshape(4)), substeps, substep
+
+
+def _polynomial_trigonometry_holds(
+    airspeed: FloatArray, params: FloatArray, gravity: float, substep: float
+) -> bool:
+    """Whether the model step may use its polynomial sin, cos and tan.
+
+    They hold for a bank up to 1.3 rad and half a sub-step's turn up to 0.5 rad; the
+    roll loop follows commands within the bank limit with little overshoot, so the
+    bank limit plus 0.25 rad must stay below 1.3 rad, and half the turn at that bank
+    below 0.5 rad. Otherwise the step calls the library functions (slower).
+    """
+    if airspeed.size == 0:
+        return True
+    bank = float(np.max(params[:, _step.P_MAX_BANK])) + 0.25
+    if bank > 1.3:
+        return False
+    half_turn = 0.5 * math.tan(bank) * gravity / float(np.min(airspeed)) * substep
+    return half_turn < 0.5
 
 
 class CompiledSwarm:
@@ -351,6 +500,9 @@ class CompiledSwarm:
             [o.velocity for o in scenario.obstacles], dtype=np.float64
         ).reshape(n_obstacles, 2)
         self.transition, self.substeps, self.substep = _transition(vehicle, dt)
+        self.polynomial = _polynomial_trigonometry_holds(
+            self.airspeed, self.params, vehicle.gravity, self.substep
+        )
         self.use_grid = cutoff_tolerance is not None
         if cutoff_tolerance is not None:
             self.agent_cutoff = np.array(
@@ -373,6 +525,7 @@ class CompiledSwarm:
             # an agent's own law decides the cutoff of the bodies it sees; take the widest
             self.agent_cutoff = np.full(n_agents, float(np.max(self.agent_cutoff)))
         reach = float(np.max(self.agent_radius)) + 2.0 * float(np.max(self.airspeed)) * dt
+        self.violation_reach = reach
         self.cell_size = max(reach, float(np.max(self.agent_cutoff)) if self.use_grid else 0.0)
         self.count_violations = count_violations
         self.violated_pairs: set[tuple[int, int]] = set()
@@ -380,7 +533,19 @@ class CompiledSwarm:
         self.steps_done = 0
         self._arrived = np.zeros(n_agents, dtype=bool)
         self._entry = np.zeros(n_agents)
+        self._command = np.zeros(n_agents)
         self.last_command = np.zeros(n_agents)
+        self.velocity = np.ascontiguousarray(
+            self.airspeed[:, None] * np.stack((np.cos(self.course), np.sin(self.course)), axis=-1)
+        )
+        self.agent_cutoff_squared = self.agent_cutoff**2
+        self.obstacle_cutoff_squared = self.obstacle_cutoff**2
+        self._previous: FloatArray | None = None
+        self._previous_active: BoolArray | None = None
+        self._pending = False
+        self._partners = np.zeros((n_agents, _PARTNERS), dtype=np.int64)
+        self._partner_count = np.zeros(n_agents, dtype=np.int64)
+        self._closest_ratio = np.full(n_agents, np.inf)
 
     @staticmethod
     def _cutoff(b: float, params: GuidanceParams, tolerance: float) -> float:
@@ -392,6 +557,28 @@ class CompiledSwarm:
         result: FloatArray = self.obstacle_start + self.obstacle_velocity * (step * self.dt)
         return result
 
+    def _check_grid(self, position: FloatArray, active: BoolArray) -> CellGrid:
+        return build_cell_grid(
+            np.ascontiguousarray(position[:, 0]),
+            np.ascontiguousarray(position[:, 1]),
+            active,
+            self.violation_reach,
+        )
+
+    def _collect(self, previous_active: BoolArray) -> None:
+        counts = self._partner_count
+        for agent in np.flatnonzero(counts):
+            if counts[agent] > self._partners.shape[1]:
+                raise RuntimeError(
+                    f"agent {agent} came within its protected radius of {counts[agent]} "
+                    f"bodies in one step; only {self._partners.shape[1]} can be recorded"
+                )
+            for other in self._partners[agent, : counts[agent]]:
+                self.violated_pairs.add((int(agent), int(other)))
+        ratios = self._closest_ratio[previous_active]
+        if ratios.size:
+            self.min_separation_ratio = min(self.min_separation_ratio, float(ratios.min()))
+
     def step(self) -> None:
         """Advance every flying agent by one ``dt``."""
         step = self.steps_done
@@ -402,61 +589,90 @@ class CompiledSwarm:
             self.active,
             self.cell_size,
         )
-        command = _commands(
-            self.position,
-            self.course,
-            self.airspeed,
-            self.goal,
-            self.active,
-            self.params,
-            self.agent_radius,
-            self.agent_cutoff**2,
-            obstacles,
-            self.obstacle_velocity,
-            self.obstacle_radius,
-            self.obstacle_cutoff**2,
-            self.use_grid,
-            *grid,
-            self.vehicle.gravity,
-        )
-        old_position = self.position.copy() if self.count_violations else self.position
-        _advance(
+        check = self.count_violations and self._previous is not None
+        if check:
+            assert self._previous is not None and self._previous_active is not None
+            previous, previous_active = self._previous, self._previous_active
+            check_grid = self._check_grid(previous, previous_active)
+            previous_obstacles = np.ascontiguousarray(self.obstacle_position(step - 1))
+        else:
+            previous, previous_active = self.position, self.active
+            check_grid = grid
+            previous_obstacles = obstacles
+        current = self.position.copy()
+        current_active = self.active.copy()
+        kernel = _swarm_step_parallel if self.n_agents >= PARALLEL_FROM else _swarm_step_serial
+        kernel(
             self.position,
             self.course,
             self.bank,
             self.roll_rate,
+            self.velocity,
             self.airspeed,
-            command,
-            self.active,
             self.goal,
             self.goal_radius,
+            self.active,
+            self.params,
+            self.agent_radius,
+            self.agent_cutoff_squared,
+            obstacles,
+            self.obstacle_velocity,
+            self.obstacle_radius,
+            self.obstacle_cutoff_squared,
+            self.use_grid,
+            *grid,
             self.transition,
             self.substeps,
             self.substep,
+            self.polynomial,
             self.vehicle.gravity,
+            self._command,
             self._arrived,
             self._entry,
+            check,
+            previous,
+            previous_active,
+            previous_obstacles,
+            current,
+            *check_grid,
+            self._partners,
+            self._partner_count,
+            self._closest_ratio,
         )
+        if check:
+            self._collect(previous_active)
         if self.count_violations:
-            first, second, ratio = _violations(
-                old_position,
-                self.position,
-                self.active,
-                self.agent_radius,
-                obstacles,
-                np.ascontiguousarray(self.obstacle_position(step + 1)),
-                self.obstacle_radius,
-                *grid,
-            )
-            self.violated_pairs.update(zip(first.tolist(), second.tolist(), strict=True))
-            if ratio.size:
-                self.min_separation_ratio = min(self.min_separation_ratio, float(ratio.min()))
+            self._previous = current
+            self._previous_active = current_active
+            self._pending = True
         arrived = self._arrived & self.active
         self.time_to_goal[arrived] = step * self.dt + self._entry[arrived] * self.dt
         self.reached |= arrived
         self.active &= ~arrived
-        self.last_command = command
+        self.last_command = self._command.copy()
         self.steps_done = step + 1
+
+    def finish(self) -> None:
+        """Check the separation over the last step flown (``step`` checks the one before)."""
+        if not (self.count_violations and self._pending and self._previous is not None):
+            return
+        assert self._previous_active is not None
+        step = self.steps_done
+        _separation_only(
+            self._previous,
+            self._previous_active,
+            self.position,
+            self.agent_radius,
+            np.ascontiguousarray(self.obstacle_position(step - 1)),
+            np.ascontiguousarray(self.obstacle_position(step)),
+            self.obstacle_radius,
+            *self._check_grid(self._previous, self._previous_active),
+            self._partners,
+            self._partner_count,
+            self._closest_ratio,
+        )
+        self._collect(self._previous_active)
+        self._pending = False
 
     @property
     def violations(self) -> int:
@@ -573,6 +789,11 @@ def _fly_batch(
         vy = np.empty(agents)
         command = np.zeros(agents)
         old = np.empty((agents, 2))
+        body_x = np.empty(agents)
+        body_y = np.empty(agents)
+        body_vx = np.empty(agents)
+        body_vy = np.empty(agents)
+        body_radius = np.empty(agents)
         step = 0
         while step < max_steps:
             for agent in range(agents):
@@ -580,34 +801,26 @@ def _fly_batch(
                 y[agent] = position[agent, 1]
                 vx[agent] = speed[agent] * math.cos(course[agent])
                 vy[agent] = speed[agent] * math.sin(course[agent])
+            flying = 0
+            for agent in range(agents):
+                if active[agent]:
+                    body_x[flying] = x[agent]
+                    body_y[flying] = y[agent]
+                    body_vx[flying] = vx[agent]
+                    body_vy[flying] = vy[agent]
+                    body_radius[flying] = own_radius[agent]
+                    flying += 1
             for agent in range(agents):
                 command[agent] = 0.0
                 if not active[agent]:
                     continue
                 force_x, force_y = agent_force(
-                    agent,
-                    x,
-                    y,
-                    vx,
-                    vy,
-                    own_goal,
-                    active,
-                    own_params,
-                    own_radius,
-                    cutoff_squared,
-                    no_obstacles,
-                    no_obstacles,
-                    no_radius,
-                    no_radius,
-                    False,
-                    no_index,
-                    no_index,
-                    0.0,
-                    0.0,
-                    1.0,
-                    1,
-                    1,
-                )
+                    x[agent], y[agent], vx[agent], vy[agent], own_goal[agent, 0],
+                    own_goal[agent, 1], own_params[agent], body_x[:flying], body_y[:flying],
+                    body_vx[:flying], body_vy[:flying], body_radius[:flying],
+                    cutoff_squared[:flying], no_obstacles, no_obstacles, no_radius,
+                    no_radius, False, no_index, 0.0, 0.0, 1.0, 1, 1,
+                )  # fmt: skip
                 command[agent] = bank_from_force(
                     force_x,
                     force_y,
@@ -694,10 +907,10 @@ class EncounterBatch:
 
 
 def fly_encounters(
-    start: FloatArray,
-    goal: FloatArray,
-    airspeed: FloatArray,
-    protected_radius: FloatArray,
+    start: ArrayLike,
+    goal: ArrayLike,
+    airspeed: ArrayLike,
+    protected_radius: ArrayLike,
     *,
     params: GuidanceParams | None = None,
     vehicle: FixedWingParams | None = None,
@@ -730,13 +943,18 @@ def fly_encounters(
     """
     params = params or GuidanceParams()
     vehicle = vehicle or FixedWingParams()
-    start = np.ascontiguousarray(start, dtype=np.float64)
-    goal = np.ascontiguousarray(goal, dtype=np.float64)
-    if start.ndim != 3 or start.shape[-1] != 2 or goal.shape != start.shape:
+    start_array = np.ascontiguousarray(start, dtype=np.float64)
+    goal_array = np.ascontiguousarray(goal, dtype=np.float64)
+    if (
+        start_array.ndim != 3
+        or start_array.shape[-1] != 2
+        or goal_array.shape != start_array.shape
+    ):
         raise ValueError(
-            f"start and goal must both have shape (B, N, 2), got {start.shape} and {goal.shape}"
+            "start and goal must both have shape (B, N, 2), got "
+            f"{start_array.shape} and {goal_array.shape}"
         )
-    shape = start.shape[:2]
+    shape = start_array.shape[:2]
     speed = np.ascontiguousarray(np.broadcast_to(np.asarray(airspeed, np.float64), shape))
     radius = np.ascontiguousarray(np.broadcast_to(np.asarray(protected_radius, np.float64), shape))
     for name, values in (("airspeed", speed), ("protected_radius", radius)):
@@ -751,14 +969,14 @@ def fly_encounters(
         arrive = np.full(shape, float(goal_radius))
     row = guidance_parameter_row(params)
     rows = np.ascontiguousarray(np.broadcast_to(row, (*shape, row.size)))
-    offset = goal - start
+    offset = goal_array - start_array
     course = wrap_angle(np.arctan2(offset[..., 1], offset[..., 0]))
     transition, substeps, substep = _transition(vehicle, dt)
     reached, steps, ratio = _fly_batch(
-        start,
+        start_array,
         np.ascontiguousarray(course),
         speed,
-        goal,
+        goal_array,
         np.ascontiguousarray(arrive),
         radius,
         rows,
@@ -769,3 +987,77 @@ def fly_encounters(
         int(max_steps),
     )
     return EncounterBatch(reached, steps, ratio)
+
+
+@njit(cache=True, fastmath=_REASSOCIATE)
+def _one_command(
+    state: FloatArray,
+    goal: FloatArray,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    params: FloatArray,
+    gravity: float,
+) -> float:
+    # state: x, y, course, airspeed
+    x = state[0:1]
+    y = state[1:2]
+    vx = np.empty(1)
+    vy = np.empty(1)
+    vx[0] = state[3] * math.cos(state[2])
+    vy[0] = state[3] * math.sin(state[2])
+    no_index = np.zeros(1, dtype=np.int64)
+    cutoff = np.full(obstacle_radius.shape[0], np.inf)
+    no_bodies = np.empty(0)
+    force_x, force_y = agent_force(
+        x[0], y[0], vx[0], vy[0], goal[0, 0], goal[0, 1], params[0], no_bodies, no_bodies,
+        no_bodies, no_bodies, no_bodies, no_bodies, obstacle_position, obstacle_velocity,
+        obstacle_radius, cutoff, False, no_index, 0.0, 0.0, 1.0, 1, 1,
+    )  # fmt: skip
+    return bank_from_force(
+        force_x, force_y, vx[0], vy[0], state[2], state[3],
+        params[0, _step.P_HEADING_GAIN], params[0, _step.P_MAX_BANK], gravity,
+    )  # fmt: skip
+
+
+def one_uav_command(
+    position: FloatArray,
+    course: float,
+    airspeed: float,
+    goal: FloatArray,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    params: GuidanceParams | None = None,
+    *,
+    gravity: float = 9.80665,
+) -> float:
+    """One guidance call for one UAV among M bodies: the bank command [rad].
+
+    The onboard use: :func:`wingfield.guidance.guidance_commands` followed by
+    :func:`wingfield.guidance.bank_command`, compiled and without threads.
+
+    Parameters
+    ----------
+    position, goal : ndarray, shape (2,)
+        [m]
+    course, airspeed : float
+        [rad], [m/s]
+    obstacle_position, obstacle_velocity : ndarray, shape (M, 2)
+    obstacle_radius : ndarray, shape (M,)
+    params : GuidanceParams, optional
+    gravity : float
+    """
+    row = guidance_parameter_row(params or GuidanceParams())[None, :]
+    state = np.array([position[0], position[1], course, airspeed], dtype=np.float64)
+    return float(
+        _one_command(
+            state,
+            np.ascontiguousarray(np.reshape(goal, (1, 2)), dtype=np.float64),
+            np.ascontiguousarray(obstacle_position, dtype=np.float64),
+            np.ascontiguousarray(obstacle_velocity, dtype=np.float64),
+            np.ascontiguousarray(obstacle_radius, dtype=np.float64),
+            row,
+            gravity,
+        )
+    )

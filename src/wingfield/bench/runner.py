@@ -1,0 +1,238 @@
+"""Run the benchmark cases, each in a fresh subprocess, and compare them side by side.
+
+Each job (a case, an engine, a size) runs as ``python -m wingfield.bench.runner --child``
+in its own process, so that its peak resident memory (``ru_maxrss``) is its own and no
+compiled code or cache warmth leaks from one case into another's clock. The parent
+adds the ratios that the performance page reports:
+
+- ``allpairs`` kernel against plain numpy, against the compute-bound probe measured in
+  the same run, and against the reference bound of 9e8 pair evaluations/s (the
+  estimate for the Cauchy pair on this kind of 2-core machine);
+- ``swarm`` kernel against numpy + scipy's cKDTree, and against RVO2's published
+  figures for its Circle benchmark on this machine kind (not measured here: RVO2 is
+  not a dependency): 1.7e6 agent-steps/s on one thread, 2.9-4.9e6 on two.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = [
+    "FULL_JOBS",
+    "QUICK_JOBS",
+    "REFERENCE",
+    "add_ratios",
+    "format_table",
+    "main",
+    "run_job",
+    "run_jobs",
+]
+
+Record = dict[str, Any]
+Job = tuple[str, str, int]
+
+#: ``(case, engine, size)`` of a full run. ``size`` is agents, obstacles for latency,
+#: encounters for encounters, rows of the probe.
+FULL_JOBS: tuple[Job, ...] = (
+    ("allpairs", "kernel", 1000),
+    ("allpairs", "numpy", 1000),
+    ("allpairs", "probe", 1000),
+    ("allpairs", "kernel", 5000),
+    ("allpairs", "numpy", 5000),
+    ("swarm", "kernel", 1000),
+    ("swarm", "numpy+ckdtree", 1000),
+    ("swarm", "kernel", 5000),
+    ("swarm", "numpy+ckdtree", 5000),
+    ("traffic", "kernel", 1000),
+    ("latency", "kernel", 200),
+    ("latency", "numpy", 200),
+    ("encounters", "kernel", 4096),
+    ("encounters", "numpy", 8),
+)
+#: A quick run: small sizes, a few steps.
+QUICK_JOBS: tuple[Job, ...] = (
+    ("allpairs", "kernel", 1000),
+    ("allpairs", "numpy", 1000),
+    ("allpairs", "probe", 1000),
+    ("swarm", "kernel", 1000),
+    ("swarm", "numpy+ckdtree", 1000),
+    ("traffic", "kernel", 100),
+    ("latency", "kernel", 200),
+    ("latency", "numpy", 200),
+    ("encounters", "kernel", 256),
+    ("encounters", "numpy", 2),
+)
+#: Reference figures quoted, not measured here [per second].
+REFERENCE = {
+    "compute_bound_pair_evals": 9e8,
+    "rvo2_circle_1_thread": 1.7e6,
+    "rvo2_circle_2_threads_low": 2.9e6,
+    "rvo2_circle_2_threads_high": 4.9e6,
+}
+
+
+def _peak_rss_mb() -> float:
+    # Linux reports kilobytes
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
+    from wingfield.bench.cases import CASES
+
+    records = CASES[case](size, engine, quick)
+    for record in records:
+        record["peak_rss_mb"] = round(_peak_rss_mb(), 1)
+        record["quick"] = quick
+    return records
+
+
+def run_job(job: Job, quick: bool) -> list[Record]:
+    """Run one job in a fresh Python process and return its records."""
+    case, engine, size = job
+    command = [sys.executable, "-m", "wingfield.bench.runner", "--child", case, engine, str(size)]
+    if quick:
+        command.append("--quick")
+    completed = subprocess.run(command, capture_output=True, text=True, check=False)
+    if completed.returncode != 0:
+        message = completed.stderr.strip().splitlines()
+        raise RuntimeError(
+            f"benchmark {case}/{engine}/{size} failed: {message[-1] if message else '?'}"
+        )
+    records: list[Record] = json.loads(completed.stdout)
+    return records
+
+
+def run_jobs(
+    jobs: Sequence[Job], quick: bool, progress: Callable[[Job], None] | None = None
+) -> list[Record]:
+    """Run every job in turn (each in its own process) and add the ratios."""
+    records: list[Record] = []
+    for job in jobs:
+        if progress is not None:
+            progress(job)
+        records.extend(run_job(job, quick))
+    return add_ratios(records)
+
+
+def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> Record | None:
+    for record in records:
+        if (record["case"], record["engine"], record["n_agents"]) == (case, engine, n_agents):
+            return record
+    return None
+
+
+def add_ratios(records: list[Record]) -> list[Record]:
+    """Add a ``ratios`` mapping to the kernel records that have something to compare to."""
+    for record in records:
+        if record["engine"] != "kernel":
+            continue
+        ratios: dict[str, float] = {}
+        n_agents = record["n_agents"]
+        if record["case"] == "allpairs":
+            rate = record["pair_evals_per_s"]
+            numpy = _find(records, "allpairs", "numpy", n_agents)
+            probe = _find(records, "allpairs", "probe", 1000)
+            if numpy is not None:
+                ratios["vs_numpy"] = rate / numpy["pair_evals_per_s"]
+            if probe is not None:
+                ratios["vs_probe"] = rate / probe["pair_evals_per_s"]
+            ratios["vs_bound_9e8"] = rate / REFERENCE["compute_bound_pair_evals"]
+        elif record["case"] == "swarm":
+            rate = record["agent_steps_per_s"]
+            tree = _find(records, "swarm", "numpy+ckdtree", n_agents)
+            if tree is not None:
+                ratios["vs_numpy_ckdtree"] = rate / tree["agent_steps_per_s"]
+            ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
+            ratios["vs_rvo2_2_threads_4.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_high"]
+        elif record["case"] in ("latency", "encounters"):
+            numpy = _find(records, record["case"], "numpy", n_agents)
+            if numpy is not None and record["case"] == "latency":
+                ratios["numpy_p99_over_kernel_p99"] = numpy["p99_us"] / record["p99_us"]
+            if numpy is not None and record["case"] == "encounters":
+                ratios["vs_numpy"] = record["encounters_per_s"] / numpy["encounters_per_s"]
+        if ratios:
+            record["ratios"] = {key: round(value, 3) for key, value in ratios.items()}
+    return records
+
+
+def _number(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    return f"{value:.3g}"
+
+
+def format_table(records: Sequence[Record]) -> str:
+    """A plain-text table of the records, then their ratios."""
+    columns = (
+        ("case", "case"),
+        ("engine", "engine"),
+        ("N", "n_agents"),
+        ("steps", "steps"),
+        ("agent-steps/s", "agent_steps_per_s"),
+        ("pairs/s", "pair_evals_per_s"),
+        ("p50 us", "p50_us"),
+        ("p99 us", "p99_us"),
+        ("enc/s", "encounters_per_s"),
+        ("reached", "all_reached"),
+        ("violations", "violations"),
+        ("compile s", "compile_s"),
+        ("RSS MB", "peak_rss_mb"),
+    )
+    rows = [[title for title, _ in columns]]
+    for record in records:
+        rows.append(
+            [
+                record[key] if key in ("case", "engine") else _number(record.get(key))
+                for _, key in columns
+            ]
+        )
+    widths = [max(len(str(row[index])) for row in rows) for index in range(len(columns))]
+    lines = []
+    for row in rows:
+        lines.append(
+            "  ".join(str(cell).rjust(width) for cell, width in zip(row, widths, strict=True))
+        )
+    for record in records:
+        for name, value in record.get("ratios", {}).items():
+            lines.append(f"{record['case']} N={record['n_agents']}: {name} = {value:.3g}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m wingfield.bench`` (and the child mode the runner uses)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m wingfield.bench", description="Run wingfield's benchmarks."
+    )
+    parser.add_argument("--quick", action="store_true", help="small sizes, well under a minute")
+    parser.add_argument("--json", action="store_true", help="print a JSON list of records")
+    parser.add_argument("--child", nargs=3, metavar=("CASE", "ENGINE", "SIZE"), help="internal")
+    arguments = parser.parse_args(argv)
+    if arguments.child is not None:
+        case, engine, size = arguments.child
+        json.dump(_child(case, engine, int(size), arguments.quick), sys.stdout)
+        return 0
+    records = run_jobs(
+        QUICK_JOBS if arguments.quick else FULL_JOBS,
+        arguments.quick,
+        progress=lambda job: print(f"running {job[0]} {job[1]} {job[2]}", file=sys.stderr),
+    )
+    if arguments.json:
+        json.dump(records, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(format_table(records))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
