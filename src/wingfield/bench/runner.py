@@ -227,7 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         progress=lambda job: print(f"running {job[0]} {job[1]} {job[2]}", file=sys.stderr),
     )
     if arguments.json:
-        json.dump(records, sys.stdout, indent=2)
+        json.dump(records, sys.stdout, indent=2, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print(format_table(records))

@@ -1,0 +1,345 @@
+"""The compiled engine: the field kernels and the simulator step against the numpy library.
+
+Tolerances. The kernels evaluate the same formulas in the same order on scalars; they
+differ from numpy only by rounding (frame trigonometry from the velocity instead of
+``cos(atan2(...))``, ``sqrt`` instead of ``hypot``, a polynomial ``sin(pi xi / 2)``,
+reordered sums over bodies, polynomial sin/cos/tan in the model step). Field values
+agree to 1e-12 relative. One step from the same state agrees to 1e-9 m (measured:
+about 1e-13 m), and whole flights of a few agents to 1e-9 m (measured: 1e-12 m).
+
+Whole flights of dense crowds are not compared to 1e-9 m, on purpose: the law has
+thresholds (the edges of the head-on band, the bank limit, the course wrap at half a
+turn), and where many UAVs converge the flight is chaotic, so ulp-level differences
+grow (measured: 1e-13 m becomes 1e-10 m after 14 s in a 12-UAV crowd, and a different
+side of a threshold later). For those the tests restart every step from the numpy
+trajectory's state and compare that one step, which checks the same arithmetic
+without the chaos.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wingfield.fields.cauchy import cauchy_force
+from wingfield.guidance import GuidanceParams, bank_command, guidance_commands, repulsive_force
+from wingfield.io import load_scenario
+from wingfield.metrics import scenario_metrics
+from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
+
+kernels_field = pytest.importorskip("wingfield.kernels.field")
+stepper = pytest.importorskip("wingfield.kernels.stepper")
+
+TRAJECTORY_TOLERANCE = 1e-9  # [m]
+
+
+def _random_pairs(rng: np.random.Generator, count: int) -> tuple[np.ndarray, ...]:
+    rel_pos = rng.normal(0.0, 80.0, (count, 2))
+    rel_vel = rng.normal(0.0, 15.0, (count, 2))
+    b = rng.uniform(5.0, 120.0, count)
+    # degenerate geometry: relative velocity zero, coincident, both, far away
+    rel_vel[:5] = 0.0
+    rel_pos[5:10] = 0.0
+    rel_pos[10], rel_vel[10] = 0.0, 0.0
+    rel_pos[11] = [1e200, -3e199]
+    rel_pos[12] = [-1e-300, 0.0]
+    return rel_pos, rel_vel, b
+
+
+@pytest.mark.parametrize("form", ["gradient", "paper"])
+def test_cauchy_force_kernel_equals_numpy_to_1e9(form: str) -> None:
+    rel_pos, rel_vel, b = _random_pairs(np.random.default_rng(4), 4000)
+    expected = cauchy_force(rel_pos, rel_vel, b, form=form)  # type: ignore[arg-type]
+    got = kernels_field.cauchy_force_kernel(rel_pos, rel_vel, b, form=form)
+    assert np.all(np.isfinite(got))
+    scale = np.maximum(1.0, np.abs(expected))
+    assert np.max(np.abs(got - expected) / scale) < 1e-9
+
+
+def test_cauchy_force_kernel_broadcasts_like_numpy() -> None:
+    rel_pos = np.random.default_rng(5).normal(0.0, 50.0, (3, 4, 2))
+    expected = cauchy_force(rel_pos, [15.0, 0.0], 30.0, k_rep0=20.0, gamma=0.5)
+    got = kernels_field.cauchy_force_kernel(rel_pos, [15.0, 0.0], 30.0, k_rep0=20.0, gamma=0.5)
+    assert got.shape == (3, 4, 2)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf])
+def test_kernels_reject_bad_semi_minor_axis(bad: float) -> None:
+    with pytest.raises(ValueError, match="semi-minor axis"):
+        kernels_field.cauchy_force_kernel([1.0, 0.0], [1.0, 0.0], bad)
+    with pytest.raises(ValueError, match="semi-minor axis"):
+        kernels_field.all_pairs_force(np.zeros((3, 2)), np.zeros((3, 2)), bad)
+
+
+def test_kernels_reject_unknown_form() -> None:
+    with pytest.raises(ValueError, match="form"):
+        kernels_field.cauchy_force_kernel([1.0, 0.0], [1.0, 0.0], 30.0, form="other")
+
+
+def _guidance_repulsion(
+    position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: GuidanceParams
+) -> np.ndarray:
+    n = position.shape[-2]
+    rel_pos = position[..., :, None, :] - position[..., None, :, :]
+    rel_vel = velocity[..., :, None, :] - velocity[..., None, :, :]
+    b = np.broadcast_to(radius[..., None, :], rel_pos.shape[:-1])
+    mask = np.broadcast_to(~np.eye(n, dtype=bool), rel_pos.shape[:-1])
+    return repulsive_force(rel_pos, rel_vel, b, mask, params)
+
+
+@pytest.mark.parametrize("tie_break", [False, True])
+def test_all_pairs_force_equals_the_guidance_repulsion(tie_break: bool) -> None:
+    rng = np.random.default_rng(6)
+    position = rng.uniform(-300.0, 300.0, (3, 40, 2))
+    velocity = rng.normal(0.0, 15.0, (3, 40, 2))
+    radius = rng.uniform(10.0, 90.0, (3, 40))
+    # an exactly head-on pair and a coincident pair inside the batch
+    position[0, 1] = position[0, 0] + [200.0, 0.0]
+    velocity[0, 0], velocity[0, 1] = [15.0, 0.0], [-15.0, 0.0]
+    position[1, 3] = position[1, 2]
+    params = GuidanceParams(head_on_tie_break=tie_break)
+    expected = _guidance_repulsion(position, velocity, radius, params)
+    got = kernels_field.all_pairs_force(
+        position,
+        velocity,
+        radius,
+        tie_break_band=params.tie_break_band if tie_break else 0.0,
+        reference_radius=params.reference_radius,
+    )
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+    single = kernels_field.all_pairs_force(position[2], velocity[2], radius[2])
+    plain = cauchy_force(
+        position[2][:, None] - position[2][None], velocity[2][:, None] - velocity[2][None],
+        radius[2][None, :],
+    ).sum(axis=1)  # fmt: skip
+    np.testing.assert_allclose(single, plain, rtol=1e-10, atol=1e-12)
+
+
+def test_compute_bound_probe_returns_a_finite_checksum() -> None:
+    first = kernels_field.compute_bound_probe(20, 30)
+    assert math.isfinite(first) and first != 0.0
+    assert kernels_field.compute_bound_probe(20, 30) == first
+
+
+def _assert_same_flight(scenario: Scenario, **options: float | None) -> None:
+    expected = simulate(scenario)
+    got = stepper.simulate_compiled(scenario, **options)
+    assert got.time.shape == expected.time.shape
+    assert np.max(np.abs(got.position - expected.position)) < TRAJECTORY_TOLERANCE
+    assert np.max(np.abs(got.bank - expected.bank)) < 1e-9
+    np.testing.assert_array_equal(got.active, expected.active)
+    np.testing.assert_array_equal(got.reached, expected.reached)
+    np.testing.assert_allclose(got.time_to_goal, expected.time_to_goal, atol=1e-9)
+    np.testing.assert_allclose(got.obstacle_position, expected.obstacle_position, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["head-on-uavs", "four-uav-crossing", "narrow-gap"])
+def test_compiled_simulation_equals_simulate_on_built_in_scenarios(name: str) -> None:
+    _assert_same_flight(load_scenario(name))
+
+
+def _crowd(
+    seed: int,
+    n_agents: int,
+    n_obstacles: int,
+    params: GuidanceParams,
+    smallest_obstacle: float = 10.0,
+    duration: float = 60.0,
+) -> Scenario:
+    """Agents on a 500 m circle to near their antipodes, obstacles near the centre.
+
+    With ``smallest_obstacle`` >= 25 m every body stays within the 1e-3 cutoff of every
+    agent (at least 53 x 25 m) throughout.
+    """
+    rng = np.random.default_rng(seed)
+    angle = rng.uniform(-math.pi, math.pi, n_agents)
+    agents = tuple(
+        AgentSpec(
+            id=f"a{index}",
+            start=(500.0 * math.cos(a), 500.0 * math.sin(a)),
+            goal=(
+                -500.0 * math.cos(a) + rng.normal(0, 30.0),
+                -500.0 * math.sin(a) + rng.normal(0, 30.0),
+            ),
+            airspeed=float(rng.uniform(12.0, 20.0)),
+            protected_radius=float(rng.uniform(15.0, 40.0)),
+            guidance=params,
+        )
+        for index, a in enumerate(angle)
+    )
+    obstacles = tuple(
+        ObstacleSpec(
+            id=f"o{index}",
+            position=(float(rng.uniform(-200, 200)), float(rng.uniform(-200, 200))),
+            velocity=(float(rng.normal(0, 3)), float(rng.normal(0, 3))),
+            protected_radius=float(rng.uniform(smallest_obstacle, 60.0)),
+        )
+        for index in range(n_obstacles)
+    )
+    return Scenario(name="crowd", duration=duration, dt=0.1, agents=agents, obstacles=obstacles)
+
+
+@pytest.mark.parametrize(
+    ("seed", "n_agents", "n_obstacles", "params"),
+    [
+        (1, 2, 1, GuidanceParams()),
+        (4, 6, 2, GuidanceParams(form="paper", attraction="linear", head_on_tie_break=False)),
+        (5, 5, 2, GuidanceParams(method="none")),
+    ],
+)
+def test_compiled_simulation_equals_simulate_with_and_without_cutoff(
+    seed: int, n_agents: int, n_obstacles: int, params: GuidanceParams
+) -> None:
+    scenario = _crowd(seed, n_agents, n_obstacles, params, smallest_obstacle=25.0)
+    _assert_same_flight(scenario)
+    # every body lies within the cutoff throughout
+    _assert_same_flight(scenario, cutoff_tolerance=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("seed", "n_agents", "n_obstacles", "params", "tolerance"),
+    [
+        (2, 7, 3, GuidanceParams(), None),
+        (3, 12, 4, GuidanceParams(), None),
+        (3, 12, 4, GuidanceParams(), 1e-3),
+        (6, 6, 3, GuidanceParams(reference_radius=0.0, k_rep0=45.0, gamma=0.5), 1e-3),
+    ],
+)
+def test_every_compiled_step_equals_the_numpy_step_in_dense_crowds(
+    seed: int, n_agents: int, n_obstacles: int, params: GuidanceParams, tolerance: float | None
+) -> None:
+    scenario = _crowd(seed, n_agents, n_obstacles, params, smallest_obstacle=25.0, duration=45.0)
+    trajectory = simulate(scenario)
+    swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=tolerance)
+    worst = 0.0
+    for step in range(trajectory.time.size - 1):
+        swarm.position[:] = trajectory.position[step]
+        swarm.course[:] = trajectory.course[step]
+        swarm.bank[:] = trajectory.bank[step]
+        swarm.roll_rate[:] = trajectory.roll_rate[step]
+        swarm.active[:] = trajectory.active[step]
+        swarm.velocity[:] = swarm.airspeed[:, None] * np.stack(
+            (np.cos(swarm.course), np.sin(swarm.course)), axis=-1
+        )
+        swarm.steps_done = step
+        swarm.step()
+        np.testing.assert_array_equal(swarm.active, trajectory.active[step + 1])
+        assert np.max(np.abs(swarm.last_command - trajectory.bank_command[step])) < 1e-9
+        worst = max(worst, float(np.max(np.abs(swarm.position - trajectory.position[step + 1]))))
+    assert worst < TRAJECTORY_TOLERANCE
+
+
+def test_compiled_simulation_with_mixed_laws_follows_each_agents_own_law() -> None:
+    scenario = _crowd(7, 4, 1, GuidanceParams())
+    agents = list(scenario.agents)
+    agents[1] = AgentSpec(
+        id=agents[1].id,
+        start=agents[1].start,
+        goal=agents[1].goal,
+        airspeed=agents[1].airspeed,
+        protected_radius=agents[1].protected_radius,
+        guidance=GuidanceParams(form="paper", heading_gain=1.2),
+    )
+    mixed = Scenario(name="mixed", duration=60.0, dt=0.1, agents=tuple(agents))
+    _assert_same_flight(mixed)
+
+
+def test_cutoff_ignores_bodies_beyond_it() -> None:
+    # one UAV flies east; a static obstacle 3 km north cannot reach it within the cutoff
+    agent = AgentSpec(id="a", start=(0.0, 0.0), goal=(600.0, 0.0), airspeed=15.0,
+                      protected_radius=30.0)  # fmt: skip
+    far = ObstacleSpec(id="far", position=(300.0, 3000.0), protected_radius=30.0)
+    with_far = Scenario(name="far", duration=20.0, dt=0.1, agents=(agent,), obstacles=(far,))
+    alone = Scenario(name="alone", duration=20.0, dt=0.1, agents=(agent,))
+    cut = stepper.simulate_compiled(with_far, cutoff_tolerance=1e-3)
+    exact = stepper.simulate_compiled(with_far)
+    np.testing.assert_array_equal(cut.position, stepper.simulate_compiled(alone).position)
+    assert np.max(np.abs(exact.position - cut.position)) > 0.0
+
+
+def test_compiled_engine_rejects_laws_it_does_not_implement() -> None:
+    scenario = _crowd(8, 2, 0, GuidanceParams(method="khatib"))
+    with pytest.raises(ValueError, match="compiled engine supports method"):
+        stepper.simulate_compiled(scenario)
+    with pytest.raises(ValueError, match="attraction"):
+        stepper.simulate_compiled(_crowd(8, 2, 0, GuidanceParams(attraction="path")))
+
+
+def test_compiled_swarm_counts_violations_like_the_metrics() -> None:
+    # unmitigated crossing traffic: violations happen; the counts must agree
+    scenario = _crowd(9, 8, 2, GuidanceParams(method="none"))
+    trajectory = simulate(scenario)
+    expected = scenario_metrics(trajectory)
+    swarm = stepper.CompiledSwarm(scenario, count_violations=True)
+    while swarm.steps_done < trajectory.time.size - 1:
+        swarm.step()
+    swarm.finish()
+    assert expected.violations > 0
+    assert swarm.violations == expected.violations
+    assert swarm.min_separation_ratio == pytest.approx(expected.min_separation_ratio, rel=1e-9)
+
+
+def test_fly_encounters_equals_simulate_for_each_encounter() -> None:
+    rng = np.random.default_rng(10)
+    start = rng.uniform(-500.0, 500.0, (3, 2, 2))
+    goal = -start + rng.normal(0.0, 20.0, (3, 2, 2))
+    result = stepper.fly_encounters(start, goal, 15.0, 30.0, dt=0.1, max_steps=3000)
+    for index in range(3):
+        scenario = Scenario(
+            name="pair",
+            duration=300.0,
+            dt=0.1,
+            agents=tuple(
+                AgentSpec(
+                    id=f"u{k}",
+                    start=tuple(start[index, k]),
+                    goal=tuple(goal[index, k]),
+                    airspeed=15.0,
+                    protected_radius=30.0,
+                )  # fmt: skip
+                for k in range(2)
+            ),
+        )
+        trajectory = simulate(scenario)
+        metrics = scenario_metrics(trajectory)
+        assert result.steps[index] == trajectory.time.size - 1
+        np.testing.assert_array_equal(result.reached[index], trajectory.reached)
+        assert result.min_separation_ratio[index] == pytest.approx(
+            metrics.min_separation_ratio, rel=1e-9
+        )
+
+
+def test_fly_encounters_rejects_bad_shapes_and_values() -> None:
+    with pytest.raises(ValueError, match="shape"):
+        stepper.fly_encounters(np.zeros((2, 2)), np.zeros((2, 2)), 15.0, 30.0)
+    with pytest.raises(ValueError, match="airspeed"):
+        stepper.fly_encounters(np.zeros((1, 2, 2)), np.ones((1, 2, 2)), 0.0, 30.0)
+
+
+def test_one_uav_command_equals_the_numpy_guidance() -> None:
+    rng = np.random.default_rng(11)
+    obstacles = rng.uniform(-400.0, 400.0, (200, 2))
+    velocities = rng.normal(0.0, 5.0, (200, 2))
+    radii = rng.uniform(10.0, 80.0, 200)
+    params = GuidanceParams()
+    for course in (-2.0, 0.3, 3.0):
+        position = rng.uniform(-100.0, 100.0, 2)
+        goal = np.array([2000.0, -300.0])
+        velocity = 15.0 * np.array([[math.cos(course), math.sin(course)]])
+        _, course_cmd = guidance_commands(
+            position[None], velocity, goal[None], position[None], obstacles, velocities,
+            radii, np.ones((1, 200), dtype=bool), params,
+        )  # fmt: skip
+        expected = float(bank_command(course_cmd, course, 15.0, params)[0])
+        got = stepper.one_uav_command(position, course, 15.0, goal, obstacles, velocities, radii)
+        assert got == pytest.approx(expected, abs=1e-12)
+
+
+def test_compiled_results_are_deterministic() -> None:
+    scenario = _crowd(12, 10, 2, GuidanceParams())
+    first = stepper.simulate_compiled(scenario, cutoff_tolerance=1e-3)
+    second = stepper.simulate_compiled(scenario, cutoff_tolerance=1e-3)
+    np.testing.assert_array_equal(first.position, second.position)
