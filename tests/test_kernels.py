@@ -299,7 +299,7 @@ def test_fly_encounters_equals_simulate_for_each_encounter() -> None:
                     goal=tuple(goal[index, k]),
                     airspeed=15.0,
                     protected_radius=30.0,
-                )  # fmt: skip
+                )
                 for k in range(2)
             ),
         )
