@@ -15,7 +15,9 @@ from wingfield.guidance import (
     GuidanceParams,
     bank_command,
     course_command,
+    filter_bank_command,
     guidance_commands,
+    initial_guidance_memory,
     repulsive_force,
     right_of_way_position,
 )
@@ -65,9 +67,42 @@ def _transformed(
 
 def test_bank_command_saturates_at_the_bank_limit() -> None:
     params = GuidanceParams(max_bank=math.radians(30.0))
-    commands = bank_command([1.0, -1.0, 3.0], 0.0, 25.0, params)
+    commands = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, params)
     np.testing.assert_allclose(np.abs(commands), math.radians(30.0))
     assert commands[0] > 0 > commands[1]
+
+
+def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn() -> None:
+    just_left = math.pi - 1e-9
+    paper = GuidanceParams(jitter_suppression=False)
+    raw = bank_command([just_left, -just_left], 0.0, 15.0, paper)
+    assert raw[0] == pytest.approx(paper.max_bank) and raw[1] == pytest.approx(-paper.max_bank)
+    tapered = bank_command([just_left, -just_left], 0.0, 15.0, DEFAULT)
+    np.testing.assert_allclose(tapered, 0.0, atol=1e-8)
+    # the taper keeps the turn direction and ends exactly where it begins
+    errors = np.linspace(-math.pi, math.pi, 2001)
+    suppressed = bank_command(errors, 0.0, 15.0, DEFAULT)
+    plain = bank_command(errors, 0.0, 15.0, paper)
+    assert np.all(np.sign(suppressed) * np.sign(plain) >= 0.0)
+    outside = np.abs(errors) <= math.pi - DEFAULT.reversal_taper
+    np.testing.assert_array_equal(suppressed[outside], plain[outside])
+    assert np.max(np.abs(np.diff(suppressed))) < 0.01  # no jump anywhere
+
+
+def test_bank_command_filter_is_the_exact_first_order_lag_of_a_held_command() -> None:
+    params = GuidanceParams(command_filter_time=0.4)
+    memory = initial_guidance_memory(2)
+    first, memory = filter_bank_command([0.2, -0.3], memory, params, 0.05)
+    np.testing.assert_array_equal(first, [0.2, -0.3])  # no start-up transient
+    held = first
+    for _ in range(20):
+        held, memory = filter_bank_command([0.5, 0.5], memory, params, 0.05)
+    expected = 0.5 + (np.array([0.2, -0.3]) - 0.5) * math.exp(-20 * 0.05 / 0.4)
+    np.testing.assert_allclose(held, expected, rtol=1e-12)
+    off, _ = filter_bank_command(
+        [0.5, 0.5], memory, GuidanceParams(jitter_suppression=False), 0.05
+    )
+    np.testing.assert_array_equal(off, [0.5, 0.5])
 
 
 def test_bank_command_follows_the_heading_law_below_saturation() -> None:

@@ -15,7 +15,7 @@ from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 # Tolerances: 0.02 on the ratio and 0.5 s on arrival times.
 GOLDEN = [
     ("buildings-and-intruder", 3.954, [75.1]),
-    ("dense-traffic", 2.416, [118.1, 112.5, 99.1]),
+    ("dense-traffic", 2.088, [118.7, 112.5, 100.3]),
     ("four-uav-crossing", 4.001, [74.9, 74.9, 74.9, 74.9]),
     ("head-on", 3.069, [66.35]),
     ("head-on-intruder", 2.266, [67.05]),

@@ -21,6 +21,25 @@ as if it were on the right-hand edge of that band, so that it passes with the bo
 left. Two UAVs that both run the law make the same choice, and so turn apart. Outside
 the band the field is the paper's.
 
+Jitter suppression (``jitter_suppression``, on by default; the paper's stated limit). In
+dense traffic the raw law chatters between the two bank limits, step after step, for two
+reasons that the measurements of ``docs/reproduction.md`` separate:
+
+* when the net force points behind the UAV, the heading error sits near half a turn, where
+  ``wrap`` jumps from ``+pi`` to ``-pi``: the command flips between full left and full right
+  bank (a sliding mode that a finer time step only makes faster);
+* close to small, moving bodies the field turns quickly with position, and the command
+  follows it from one step to the next.
+
+Two stages remove it. The bank command is tapered to zero over the last
+``reversal_taper`` radians before half a turn, so that it is continuous where the wrap is
+not (the same turn direction as before away from that region; a UAV exactly facing away
+keeps its wings level until the error leaves the region, which it does because straight
+flight there is unstable). Then the command passes through a first-order lag of time
+constant ``command_filter_time``, discretised exactly for a command held over each step.
+The lag is the only state of the guidance law: a :class:`GuidanceMemory` that the
+simulator carries from step to step (:func:`guidance_step`).
+
 Everything here is a pure function of arrays: agents along axis ``-2`` of positions
 ``(..., N, 2)``, bodies along the axis before the vector of ``(..., N, K, 2)`` pair arrays.
 """
@@ -56,11 +75,15 @@ __all__ = [
     "ATTRACTIONS",
     "GRAVITY",
     "METHODS",
+    "GuidanceMemory",
     "GuidanceParams",
     "attractive_force",
     "bank_command",
     "course_command",
+    "filter_bank_command",
     "guidance_commands",
+    "guidance_step",
+    "initial_guidance_memory",
     "repulsive_force",
     "right_of_way_position",
 ]
@@ -111,6 +134,13 @@ class GuidanceParams:
         ``chi_inf`` of the straight-line vector field [rad].
     k_path : float
         ``k_path`` of the straight-line vector field [1/m].
+    jitter_suppression : bool
+        Taper the bank command near a half-turn heading error and pass it through a
+        first-order lag (see the module docstring); off gives the paper's law exactly.
+    reversal_taper : float
+        [rad] Width of the taper before a half-turn heading error.
+    command_filter_time : float
+        [s] Time constant of the lag on the bank command.
     reference_radius : float
         [m] The repulsion of a body whose ``b`` exceeds this is multiplied by
         ``b / reference_radius``, so that its peak on the minor axis is never weaker than
@@ -137,6 +167,9 @@ class GuidanceParams:
     course_at_infinity: float = DEFAULT_COURSE_AT_INFINITY
     k_path: float = DEFAULT_K_PATH
     reference_radius: float = 30.0
+    jitter_suppression: bool = True
+    reversal_taper: float = 1.5
+    command_filter_time: float = 0.3
 
     def __post_init__(self) -> None:
         require_choice("method", self.method, METHODS)
@@ -144,7 +177,7 @@ class GuidanceParams:
         require_choice("attraction", self.attraction, ATTRACTIONS)
         for name in ("k_att", "max_attraction", "gamma", "heading_gain", "khatib_gain"):
             require_positive(name, getattr(self, name))
-        for name in ("k_rep0", "tie_break_band", "reference_radius"):
+        for name in ("k_rep0", "tie_break_band", "reference_radius", "command_filter_time"):
             require_non_negative(name, getattr(self, name))
         if self.khatib_influence <= 1.0 or not math.isfinite(self.khatib_influence):
             raise ValueError(
@@ -157,6 +190,39 @@ class GuidanceParams:
                 f"course_at_infinity must lie in (0, pi/2] rad, got {self.course_at_infinity!r}"
             )
         require_positive("k_path", self.k_path)
+        if not 0.0 <= self.reversal_taper <= math.pi:
+            raise ValueError(
+                f"reversal_taper must lie in [0, pi] rad, got {self.reversal_taper!r}"
+            )
+
+
+@dataclass(frozen=True)
+class GuidanceMemory:
+    """What the guidance law remembers from one step to the next.
+
+    Parameters
+    ----------
+    bank_command : ndarray, shape (..., N)
+        The last bank command each UAV was given [rad]; NaN before the first (the lag then
+        starts at the first raw command, so a run does not begin with a transient).
+    """
+
+    bank_command: FloatArray
+
+
+def initial_guidance_memory(shape: int | tuple[int, ...]) -> GuidanceMemory:
+    """The memory of UAVs that have not been commanded yet.
+
+    Parameters
+    ----------
+    shape : int or tuple of int
+        The batch shape of the UAVs, ``(..., N)``.
+
+    Returns
+    -------
+    GuidanceMemory
+    """
+    return GuidanceMemory(np.full(shape, np.nan))
 
 
 def right_of_way_position(
@@ -339,15 +405,20 @@ def bank_command(
     Returns
     -------
     ndarray, shape (...)
-        Bank command [rad]; positive turns counter-clockwise.
+        Bank command [rad]; positive turns counter-clockwise. With ``jitter_suppression``
+        it is tapered linearly to zero over the last ``reversal_taper`` radians of heading
+        error before half a turn (the lag of :func:`filter_bank_command` comes after).
 
     Examples
     --------
-    A course error of exactly half a turn is resolved as a right turn:
+    Without jitter suppression, a course error of exactly half a turn is resolved as a
+    right turn; with it, the command is continuous there, and zero:
 
-    >>> p = GuidanceParams()
-    >>> float(bank_command(np.pi, 0.0, 15.0, p)) == -p.max_bank
+    >>> paper = GuidanceParams(jitter_suppression=False)
+    >>> float(bank_command(np.pi, 0.0, 15.0, paper)) == -paper.max_bank
     True
+    >>> float(bank_command(np.pi, 0.0, 15.0, GuidanceParams()))
+    0.0
     """
     error = wrap_angle(
         np.asarray(course_cmd, dtype=np.float64) - np.asarray(course, dtype=np.float64)
@@ -356,7 +427,52 @@ def bank_command(
         np.asarray(airspeed, dtype=np.float64) * params.heading_gain * error / gravity
     )
     result: FloatArray = np.clip(bank, -params.max_bank, params.max_bank)
+    if params.jitter_suppression and params.reversal_taper > 0.0:
+        result = result * np.clip((np.pi - np.abs(error)) / params.reversal_taper, 0.0, 1.0)
     return result
+
+
+def filter_bank_command(
+    bank_cmd: ArrayLike, memory: GuidanceMemory, params: GuidanceParams, dt: float
+) -> tuple[FloatArray, GuidanceMemory]:
+    """The first-order lag of jitter suppression on the bank command.
+
+    Parameters
+    ----------
+    bank_cmd : array_like, shape (..., N)
+        This step's command from :func:`bank_command` [rad].
+    memory : GuidanceMemory
+        Last step's commands (NaN: none yet, the raw command passes).
+    params : GuidanceParams
+        Without ``jitter_suppression`` or with ``command_filter_time = 0`` the command
+        passes unchanged.
+    dt : float
+        [s] How long the command is held.
+
+    Returns
+    -------
+    command : ndarray, shape (..., N)
+        ``c_prev + (1 - exp(-dt / tau)) (bank_cmd - c_prev)`` [rad]: the lag's output for
+        a command held over the step.
+    memory : GuidanceMemory
+        Holding ``command``.
+
+    Examples
+    --------
+    >>> p = GuidanceParams(command_filter_time=0.3)
+    >>> first, memory = filter_bank_command([0.5], initial_guidance_memory(1), p, 0.05)
+    >>> second, _ = filter_bank_command([-0.5], memory, p, 0.05)
+    >>> first.tolist(), round(float(second[0]), 4)
+    ([0.5], 0.3465)
+    """
+    raw = np.asarray(bank_cmd, dtype=np.float64)
+    previous = np.broadcast_to(memory.bank_command, raw.shape)
+    if not params.jitter_suppression or params.command_filter_time == 0.0:
+        command = raw
+    else:
+        weight = -math.expm1(-dt / params.command_filter_time)
+        command = np.where(np.isnan(previous), raw, previous + weight * (raw - previous))
+    return command, GuidanceMemory(command)
 
 
 def guidance_commands(
@@ -406,3 +522,62 @@ def guidance_commands(
     )
     course = np.arctan2(vel[..., 1], vel[..., 0])
     return force, course_command(force, course)
+
+
+def guidance_step(
+    position: ArrayLike,
+    velocity: ArrayLike,
+    course: ArrayLike,
+    airspeed: ArrayLike,
+    goal: ArrayLike,
+    path_start: ArrayLike,
+    body_position: ArrayLike,
+    body_velocity: ArrayLike,
+    body_radius: ArrayLike,
+    body_mask: ArrayLike,
+    params: GuidanceParams,
+    memory: GuidanceMemory,
+    dt: float,
+    *,
+    gravity: float = GRAVITY,
+) -> tuple[FloatArray, GuidanceMemory]:
+    """One guidance call of the simulator: the bank commands and the next memory.
+
+    :func:`guidance_commands`, then :func:`bank_command`, then
+    :func:`filter_bank_command`.
+
+    Parameters
+    ----------
+    position, velocity, goal, path_start, body_position, body_velocity, body_radius,
+    body_mask, params
+        As for :func:`guidance_commands`.
+    course : array_like, shape (..., N)
+        The UAVs' courses [rad].
+    airspeed : array_like, shape (..., N)
+        [m/s]
+    memory : GuidanceMemory
+        From the previous call (or :func:`initial_guidance_memory`).
+    dt : float
+        [s] How long the commands will be held.
+    gravity : float
+        [m/s^2]
+
+    Returns
+    -------
+    bank_cmd : ndarray, shape (..., N)
+        [rad]
+    memory : GuidanceMemory
+    """
+    _, course_cmd = guidance_commands(
+        position,
+        velocity,
+        goal,
+        path_start,
+        body_position,
+        body_velocity,
+        body_radius,
+        body_mask,
+        params,
+    )
+    raw = bank_command(course_cmd, course, airspeed, params, gravity=gravity)
+    return filter_bank_command(raw, memory, params, dt)

@@ -266,6 +266,9 @@ _GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
     "course_at_infinity_deg": _GuidanceKey("course_at_infinity", _degrees, _to_degrees),
     "k_path": _GuidanceKey("k_path", _number),
     "reference_radius_m": _GuidanceKey("reference_radius", _number),
+    "jitter_suppression": _GuidanceKey("jitter_suppression", _boolean),
+    "reversal_taper_deg": _GuidanceKey("reversal_taper", _degrees, _to_degrees),
+    "command_filter_time_s": _GuidanceKey("command_filter_time", _number),
 }
 
 

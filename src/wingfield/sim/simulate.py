@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from wingfield.fields._vectors import FloatArray
-from wingfield.guidance import GuidanceParams, bank_command, guidance_commands
+from wingfield.guidance import GuidanceMemory, GuidanceParams, guidance_step
 from wingfield.models.fixed_wing import (
     FixedWingParams,
     FixedWingState,
@@ -146,6 +146,7 @@ def simulate(
     reached = np.zeros(n_agents, dtype=bool)
     time_to_goal = np.full(n_agents, np.nan)
     active = np.ones(n_agents, dtype=bool)
+    last_command = np.full(n_agents, np.nan)  # the guidance memory of every agent
 
     def record(index: int, current: FixedWingState) -> None:
         position[index] = current.position
@@ -168,9 +169,11 @@ def simulate(
             flying = members[active[members]]
             if flying.size == 0:
                 continue
-            _, course_cmd = guidance_commands(
+            command[flying], _ = guidance_step(
                 state.position[flying],
                 velocity[flying],
+                state.course[flying],
+                airspeed[flying],
                 goal[flying],
                 start[flying],
                 body_position,
@@ -178,10 +181,11 @@ def simulate(
                 body_radius,
                 counted[flying],
                 params,
+                GuidanceMemory(last_command[flying]),
+                dt,
+                gravity=vehicle.gravity,
             )
-            command[flying] = bank_command(
-                course_cmd, state.course[flying], airspeed[flying], params, gravity=vehicle.gravity
-            )
+        last_command = np.where(active, command, last_command)
         commands[step] = command
         moved = coordinated_turn_step(state, command, vehicle, dt)
         new_state = _freeze(state, moved, active)
