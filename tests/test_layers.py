@@ -28,11 +28,13 @@ RANKS = {
     "sim": 3,
     "metrics": 4,
     "campaign": 5,
+    "analysis": 5,  # the measurements behind the reproduction report
     "io": 6,
     "viz": 6,
     "scenarios": 6,  # data: the built-in scenario files that io reads
     "bench": 7,
     "commands": 7,  # the subcommands that cli.py registers
+    "reproduce": 7,  # wingfield reproduce: figures and the reproduction report
     "cli": 7,
 }
 HEAVY = ("matplotlib", "scipy", "tqdm", "numba", "pyarrow", "dask", "distributed")

@@ -1,0 +1,1 @@
+"""Measurements behind the reproduction report: comparisons of guidance variants by scenario."""
