@@ -60,8 +60,10 @@ from wingfield.fields.cauchy import (
     DEFAULT_GAMMA,
     DEFAULT_K_REP0,
     FORCE_FORMS,
+    adaptive_gains,
     cauchy_force,
     closing_cosine,
+    ellipse_force,
     relative_velocity_angle,
 )
 from wingfield.fields.khatib import khatib_force
@@ -73,6 +75,7 @@ from wingfield.fields.vector_field import (
 
 __all__ = [
     "ATTRACTIONS",
+    "CONTOURS",
     "GRAVITY",
     "METHODS",
     "GuidanceMemory",
@@ -92,6 +95,9 @@ __all__ = [
 GRAVITY = 9.80665
 #: Repulsion laws: the paper's Cauchy field, Khatib's classic field, or none (unmitigated).
 METHODS: tuple[str, ...] = ("cauchy", "khatib", "none")
+#: Contours of the Cauchy field: the paper's velocity-adaptive ellipse, or circles of its
+#: semi-minor axis (a = b) or of its semi-major axis (b = a).
+CONTOURS: tuple[str, ...] = ("ellipse", "circular", "circular-major")
 #: Attraction laws: the linear pull capped in size, the literal linear pull of eq. 5, or
 #: Nelson's straight-line vector field from the start to the goal.
 ATTRACTIONS: tuple[str, ...] = ("bounded", "linear", "path")
@@ -107,6 +113,12 @@ class GuidanceParams:
         Repulsion law. ``"none"`` flies to the goal ignoring everything (unmitigated).
     form : {"gradient", "paper"}
         Cauchy force form (see :func:`wingfield.fields.cauchy_force`).
+    contours : {"ellipse", "circular", "circular-major"}
+        ``"ellipse"``: the paper's adaptive ellipse (``a = b (1.734 + xi)``).
+        ``"circular"``: the same adaptive amplitude on circles of radius ``b``;
+        ``"circular-major"``: on circles of radius ``a`` (the ellipse's reach ahead, all
+        round). The comparisons of the paper's main claim (a smaller deviation from the
+        path with the ellipse).
     attraction : {"bounded", "linear", "path"}
         Attraction law (see :data:`ATTRACTIONS`).
     k_att : float
@@ -153,6 +165,7 @@ class GuidanceParams:
 
     method: str = "cauchy"
     form: str = "gradient"
+    contours: str = "ellipse"
     attraction: str = "bounded"
     k_att: float = 0.008
     max_attraction: float = 1.0
@@ -174,6 +187,7 @@ class GuidanceParams:
     def __post_init__(self) -> None:
         require_choice("method", self.method, METHODS)
         require_choice("form", self.form, FORCE_FORMS)
+        require_choice("contours", self.contours, CONTOURS)
         require_choice("attraction", self.attraction, ATTRACTIONS)
         for name in ("k_att", "max_attraction", "gamma", "heading_gain", "khatib_gain"):
             require_positive(name, getattr(self, name))
@@ -310,14 +324,27 @@ def repulsive_force(
     else:
         if params.head_on_tie_break and params.tie_break_band > 0.0:
             pos = right_of_way_position(pos, vel, radius, params.tie_break_band)
-        forces = cauchy_force(
-            pos,
-            vel,
-            radius,
-            k_rep0=params.k_rep0,
-            gamma=params.gamma,
-            form=params.form,  # type: ignore[arg-type]
-        )
+        if params.contours != "ellipse":
+            k_rep, a = adaptive_gains(closing_cosine(pos, vel), radius, k_rep0=params.k_rep0)
+            circle = radius if params.contours == "circular" else a
+            forces = ellipse_force(
+                pos,
+                relative_velocity_angle(pos, vel),
+                circle,
+                circle,
+                k_rep,
+                gamma=params.gamma,
+                form=params.form,  # type: ignore[arg-type]
+            )
+        else:
+            forces = cauchy_force(
+                pos,
+                vel,
+                radius,
+                k_rep0=params.k_rep0,
+                gamma=params.gamma,
+                form=params.form,  # type: ignore[arg-type]
+            )
     if params.reference_radius > 0.0:
         forces = forces * np.maximum(1.0, radius / params.reference_radius)[..., None]
     result: FloatArray = np.sum(np.where(counted[..., None], forces, 0.0), axis=-2)

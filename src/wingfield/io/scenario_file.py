@@ -74,7 +74,7 @@ from pathlib import Path
 from typing import Any, TypeGuard
 
 from wingfield.fields.cauchy import FORCE_FORMS
-from wingfield.guidance import ATTRACTIONS, METHODS, GuidanceParams
+from wingfield.guidance import ATTRACTIONS, CONTOURS, METHODS, GuidanceParams
 from wingfield.sim.scenario import DEFAULT_DT, AgentSpec, ObstacleSpec, Scenario
 
 __all__ = [
@@ -252,6 +252,7 @@ class _GuidanceKey:
 _GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
     "method": _GuidanceKey("method", _choice(METHODS)),
     "form": _GuidanceKey("form", _choice(FORCE_FORMS)),
+    "contours": _GuidanceKey("contours", _choice(CONTOURS)),
     "attraction": _GuidanceKey("attraction", _choice(ATTRACTIONS)),
     "k_att": _GuidanceKey("k_att", _number),
     "max_attraction": _GuidanceKey("max_attraction", _number),

@@ -532,6 +532,7 @@ def plot_field(
     form: ForceForm = "gradient",
     extent: float | None = None,
     resolution: int = 201,
+    panels: str = "both",
 ) -> Figure:
     """The Cauchy potential and force of one obstacle at the origin (the paper's Figs. 1-2).
 
@@ -557,12 +558,16 @@ def plot_field(
         Half-width of the square plotted [m]; default ``3 max(a, b)``.
     resolution : int
         Grid points per side of the potential's grid (at least 3).
+    panels : {"both", "surface", "map"}
+        Both panels, or only the surface (the paper's Fig. 1a) or only the map (Fig. 1b).
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two axes: the 3-D surface, then the map.
+        Two axes: the 3-D surface, then the map (one of them with ``panels``).
     """
+    if panels not in ("both", "surface", "map"):
+        raise ValueError(f"panels must be 'both', 'surface' or 'map', got {panels!r}")
     for name, value in (("a", a), ("b", b), ("k_rep", k_rep), ("gamma", gamma)):
         if not (math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
@@ -596,91 +601,94 @@ def plot_field(
     minor = np.array([-math.sin(theta), math.cos(theta)])
     ellipse = a * np.cos(t)[:, None] * major + b * np.sin(t)[:, None] * minor
 
-    figure = new_figure(figsize=(13.0, 5.8), layout="constrained")
-    surface_ax = figure.add_subplot(1, 2, 1, projection="3d")
-    map_ax = figure.add_subplot(1, 2, 2)
+    columns = 2 if panels == "both" else 1
+    figure = new_figure(figsize=(6.5 * columns, 5.8), layout="constrained")
 
-    count = min(resolution, 120)
-    surface_ax.plot_surface(
-        grid_x,
-        grid_y,
-        potential,
-        cmap="viridis",
-        rcount=count,
-        ccount=count,
-        linewidth=0.0,
-        antialiased=True,
-        alpha=0.95,
-    )
-    surface_ax.plot(
-        ellipse[:, 0],
-        ellipse[:, 1],
-        np.full(t.shape, 0.5 * k_rep),
-        color="tab:red",
-        linewidth=1.5,
-        zorder=10,
-    )
-    surface_ax.set_xlabel("x [m]")
-    surface_ax.set_ylabel("y [m]")
-    surface_ax.set_zlabel("potential U")
-    surface_ax.set_zlim(0.0, 1.05 * k_rep)
-    surface_ax.set_title("potential U (eq. 7)", fontsize=10)
-    surface_ax.view_init(elev=28.0, azim=-60.0)
+    if panels != "map":
+        surface_ax = figure.add_subplot(1, columns, 1, projection="3d")
+        count = min(resolution, 120)
+        surface_ax.plot_surface(
+            grid_x,
+            grid_y,
+            potential,
+            cmap="viridis",
+            rcount=count,
+            ccount=count,
+            linewidth=0.0,
+            antialiased=True,
+            alpha=0.95,
+        )
+        surface_ax.plot(
+            ellipse[:, 0],
+            ellipse[:, 1],
+            np.full(t.shape, 0.5 * k_rep),
+            color="tab:red",
+            linewidth=1.5,
+            zorder=10,
+        )
+        surface_ax.set_xlabel("x [m]")
+        surface_ax.set_ylabel("y [m]")
+        surface_ax.set_zlabel("potential U")
+        surface_ax.set_zlim(0.0, 1.05 * k_rep)
+        surface_ax.set_title("potential U (eq. 7)", fontsize=10)
+        surface_ax.view_init(elev=28.0, azim=-60.0)
 
-    levels = k_rep * np.array([0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9])
-    contours = map_ax.contour(
-        grid_x, grid_y, potential, levels=levels, cmap="viridis", linewidths=0.9
-    )
-    map_ax.clabel(contours, fontsize=7, fmt="%.3g", inline=True)
-    arrows = map_ax.quiver(
-        arrow_x,
-        arrow_y,
-        direction[..., 0],
-        direction[..., 1],
-        magnitude,
-        cmap="plasma",
-        pivot="mid",
-        angles="xy",
-        scale_units="xy",
-        scale=1.0 / (0.8 * (coarse[1] - coarse[0])),
-        width=0.004,
-    )
-    map_ax.plot(
-        ellipse[:, 0],
-        ellipse[:, 1],
-        color="tab:red",
-        linewidth=1.5,
-        label="(X/a)\u00b2 + (Y/b)\u00b2 = 1",
-    )
-    map_ax.plot(
-        0.0, 0.0, marker="o", markersize=7, color="black", linestyle="none", label="obstacle"
-    )
-    tip = 0.9 * half * major
-    map_ax.plot(
-        [0.0, tip[0]],
-        [0.0, tip[1]],
-        color="0.3",
-        linestyle="--",
-        linewidth=1.0,
-        label="major axis, \u03b8 (relative velocity)",
-    )
-    map_ax.annotate(
-        "",
-        xy=(float(tip[0]), float(tip[1])),
-        xytext=(float(0.8 * tip[0]), float(0.8 * tip[1])),
-        arrowprops={"arrowstyle": "-|>", "color": "0.3", "lw": 1.0},
-    )
-    map_ax.set_aspect("equal")
-    map_ax.set_xlim(-half, half)
-    map_ax.set_ylim(-half, half)
-    map_ax.set_xlabel("x [m]  (UAV position relative to the obstacle)")
-    map_ax.set_ylabel("y [m]")
-    map_ax.grid(True, linewidth=0.5, alpha=0.4)
-    map_ax.legend(loc="lower left", fontsize=8, framealpha=0.85)
-    map_ax.set_title(f"contours of U and direction of the {form!r} force (eq. 8)", fontsize=10)
-    # an inset colour bar keeps the figure at two axes
-    bar_ax = map_ax.inset_axes((1.03, 0.0, 0.035, 1.0))
-    figure.colorbar(arrows, cax=bar_ax, label="|F|")
+    if panels != "surface":
+        map_ax = figure.add_subplot(1, columns, columns)
+        levels = k_rep * np.array([0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9])
+        contours = map_ax.contour(
+            grid_x, grid_y, potential, levels=levels, cmap="viridis", linewidths=0.9
+        )
+        map_ax.clabel(contours, fontsize=7, fmt="%.3g", inline=True)
+        arrows = map_ax.quiver(
+            arrow_x,
+            arrow_y,
+            direction[..., 0],
+            direction[..., 1],
+            magnitude,
+            cmap="plasma",
+            pivot="mid",
+            angles="xy",
+            scale_units="xy",
+            scale=1.0 / (0.8 * (coarse[1] - coarse[0])),
+            width=0.004,
+        )
+        map_ax.plot(
+            ellipse[:, 0],
+            ellipse[:, 1],
+            color="tab:red",
+            linewidth=1.5,
+            label="(X/a)\u00b2 + (Y/b)\u00b2 = 1",
+        )
+        map_ax.plot(
+            0.0, 0.0, marker="o", markersize=7, color="black", linestyle="none", label="obstacle"
+        )
+        tip = 0.9 * half * major
+        map_ax.plot(
+            [0.0, tip[0]],
+            [0.0, tip[1]],
+            color="0.3",
+            linestyle="--",
+            linewidth=1.0,
+            label="major axis, \u03b8 (relative velocity)",
+        )
+        map_ax.annotate(
+            "",
+            xy=(float(tip[0]), float(tip[1])),
+            xytext=(float(0.8 * tip[0]), float(0.8 * tip[1])),
+            arrowprops={"arrowstyle": "-|>", "color": "0.3", "lw": 1.0},
+        )
+        map_ax.set_aspect("equal")
+        map_ax.set_xlim(-half, half)
+        map_ax.set_ylim(-half, half)
+        map_ax.set_xlabel("x [m]  (UAV position relative to the obstacle)")
+        map_ax.set_ylabel("y [m]")
+        map_ax.grid(True, linewidth=0.5, alpha=0.4)
+        map_ax.legend(loc="lower left", fontsize=8, framealpha=0.85)
+        map_ax.set_title(f"contours of U and direction of the {form!r} force (eq. 8)", fontsize=10)
+        # an inset colour bar keeps the figure at two axes
+        bar_ax = map_ax.inset_axes((1.03, 0.0, 0.035, 1.0))
+        figure.colorbar(arrows, cax=bar_ax, label="|F|")
 
     figure.suptitle(
         f"Cauchy field, fixed ellipse: a = {a:g} m, b = {b:g} m, "

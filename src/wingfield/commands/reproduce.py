@@ -1,0 +1,60 @@
+"""``wingfield reproduce``: every figure of the paper and the reproduction report."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Any
+
+__all__ = ["add_parser"]
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
+def add_parser(commands: Any) -> None:
+    """Add the ``reproduce`` subcommand to the ``wingfield`` sub-parsers ``commands``."""
+    parser = commands.add_parser(
+        "reproduce",
+        help="regenerate every figure of the paper and the reproduction report",
+        description="Fly the built-in scenarios with the default law and the variants that "
+        "settle the paper's ambiguities (force form, attraction, Gamma, tie-break, circular "
+        "contours, classic APF, jitter suppression, gain sensitivity), write the figures "
+        "fig1a ... fig6b and reproduction.md into DIR.",
+    )
+    parser.add_argument(
+        "--out", default="reproduction", metavar="DIR", help="output folder (default reproduction)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=_workers,
+        default=os.cpu_count() or 1,
+        help="worker processes for the flights (default: all cores); the report does not "
+        "depend on it",
+    )
+    parser.set_defaults(handler=_run)
+
+
+def _run(arguments: argparse.Namespace) -> int:
+    import time
+
+    from wingfield.reproduce import reproduce
+
+    start = time.perf_counter()
+
+    def say(message: str) -> None:
+        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+    result = reproduce(arguments.out, workers=arguments.workers, progress=say)
+    for path in result.figures:
+        print(f"wrote {path}")
+    print(f"wrote {result.report}")
+    return 0
