@@ -67,6 +67,10 @@ NO_TIE_BREAK: Variant = ("no tie-break", {"head_on_tie_break": False})
 CIRCULAR: Variant = ("circle of radius b", {"contours": "circular"})
 WIDE_CIRCULAR: Variant = ("circle of radius a", {"contours": "circular-major"})
 KHATIB: Variant = ("classic APF", {"method": "khatib"})
+KHATIB_PLAIN: Variant = (
+    "classic APF, no jitter suppression",
+    {"method": "khatib", "jitter_suppression": False},
+)
 UNMITIGATED: Variant = ("unmitigated", {"method": "none"})
 NO_SUPPRESSION: Variant = ("no jitter suppression", {"jitter_suppression": False})
 
@@ -121,6 +125,7 @@ def _jobs(scenarios: Mapping[str, Scenario]) -> list[tuple[Scenario, Variant]]:
     )
     add(PAPER_SCENARIOS, *(_gamma_variant(label, gamma) for label, gamma in GAMMAS[1:]))
     add(HEAD_ON_SCENARIOS, NO_TIE_BREAK)
+    add(("head-on", "narrow-gap"), KHATIB_PLAIN)
     add(
         ("head-on", "narrow-gap"),
         *(_khatib_variant(g, r) for g in KHATIB_GAINS for r in KHATIB_INFLUENCES),
@@ -445,6 +450,12 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "",
         _khatib_section(table),
         "",
+        "The default bank law tapers the command to zero when the force points straight "
+        "back (jitter suppression); the paper's law turns right there instead. Either way "
+        "classic APF is measured:",
+        "",
+        _variant_table(table, ("head-on", "narrow-gap"), [KHATIB, KHATIB_PLAIN], label="method"),
+        "",
         "Every method on every scenario:",
         "",
         _variant_table(table, names, [DEFAULT, KHATIB, UNMITIGATED], label="method"),
@@ -500,9 +511,7 @@ def _figures(
             f"{label} (min sep / b {_number(table(name, variant).min_separation_ratio)})"
             for label, variant in (("classic APF", KHATIB), ("Cauchy field", DEFAULT))
         ]
-        written.append(
-            save(plot_compared_tracks(pair, labels, title=f"{name}: {FIGURES[prefix]}"), prefix)
-        )
+        written.append(save(plot_compared_tracks(pair, labels, title=FIGURES[prefix]), prefix))
     for prefix, name in (("fig5", "four-uav-crossing"), ("fig6a", "buildings-and-intruder")):
         flight = trajectory(name, DEFAULT)
         written.append(save(plot_trajectories(flight, metrics=scenario_metrics(flight)), prefix))
