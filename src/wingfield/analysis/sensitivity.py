@@ -12,6 +12,10 @@ grid of ``k_rep0`` and ``b`` flies the same family of encounters
 - the reach rate, and the mean and largest extra path length over the straight line
   (at constant airspeed the delay at the goal is the extra length over the airspeed).
 
+A run fails to reach when the UAV has not arrived ``slack`` seconds after the straight
+flight would have (:class:`CrossingEncounter`): a detour that long counts as a failure
+even when the separation was kept.
+
 Reading the grid. The Cauchy force on the minor axis of a body peaks at about
 ``1.125 k_rep / b`` (see :class:`wingfield.guidance.GuidanceParams`), against an attraction
 capped at 1 (the net force is dimensionless, so ``k_rep0`` carries metres). Below
@@ -66,8 +70,9 @@ DEFAULT_K_REP0_VALUES: tuple[float, ...] = (10.0, 20.0, 30.0, 45.0, 60.0, 90.0)
 #: Default grid of protected radii ``b`` [m].
 DEFAULT_RADIUS_VALUES: tuple[float, ...] = (10.0, 20.0, 30.0, 50.0, 80.0)
 #: Simulation step of the sweep [s]: twice the simulator's default, to keep the default
-#: grid quick. On the default encounters it moves the separations and path lengths of a
-#: run by well under 1 % from those at 0.05 s.
+#: grid quick. Against 0.05 s, on the default encounters and ``k_rep0`` and ``b`` in
+#: {10, 30, 90} x {10, 30, 80}, it moved no run's success, its separation by under 0.3 %
+#: and its extra path length by under 1.2 m (1 %).
 SENSITIVITY_DT = 0.1
 
 
@@ -265,7 +270,8 @@ class SensitivityResult:
     separation_ratio : ndarray, shape (K, B, E)
         Closest approach to the intruder over ``b``.
     extra_path_length : ndarray, shape (K, B, E)
-        Length flown over the straight line [m], up to where the UAV stopped.
+        Length flown over the straight line [m], up to where the UAV stopped: for a run
+        that did not arrive, a lower bound.
     """
 
     k_rep0_values: FloatArray

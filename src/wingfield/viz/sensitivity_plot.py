@@ -130,7 +130,7 @@ def plot_sensitivity(
     n_columns = result.radius_values.size
     n_rows = result.k_rep0_values.size
     width = 2.0 * (1.6 + 0.75 * n_columns) + 1.4
-    height = 1.6 + 0.42 * n_rows
+    height = 2.2 + 0.45 * n_rows
     figure = new_figure(figsize=(width, height), layout="constrained")
     success_ax, separation_ax = figure.subplots(1, 2)
     success_ax.set_gid("success_rate")
@@ -172,6 +172,6 @@ def plot_sensitivity(
         else f"Gain sensitivity over {len(result.encounters)} crossing encounters per cell"
     )
     if all(outlined):
-        heading += f"  (outlined: paper default k_rep0 = {k_rep0:g}, b = {radius:g} m)"
+        heading += f"\n(outlined: the paper's default k_rep0 = {k_rep0:g}, b = {radius:g} m)"
     figure.suptitle(heading, fontsize=11)
     return figure
