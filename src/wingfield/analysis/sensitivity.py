@@ -17,13 +17,18 @@ flight would have (:class:`CrossingEncounter`): a detour that long counts as a f
 even when the separation was kept.
 
 Reading the grid. The Cauchy force on the minor axis of a body peaks at about
-``1.125 k_rep / b`` (see :class:`wingfield.guidance.GuidanceParams`), against an attraction
-capped at 1 (the net force is dimensionless, so ``k_rep0`` carries metres). Below
-``reference_radius`` (30 m by default) the peak grows as ``b`` shrinks, so a small ``b``
-with a large gain swerves early and wide; above it the repulsion is scaled by
-``b / reference_radius`` and the peak depends on ``k_rep0`` alone. A gain well below
-``b / 1.125`` for ``b <= reference_radius`` (or below ``reference_radius / 1.125``
-above it) leaves the repulsion weaker than the attraction at its peak.
+``1.125 k_rep / b`` (see :class:`wingfield.guidance.GuidanceParams`), where ``k_rep`` runs
+from ``k_rep0`` for a body abreast (``xi = 0``) to ``2 k_rep0`` for one closing straight in
+(``xi = 1``, any collision course) (eq. 10), against an attraction capped at 1 (the net
+force is dimensionless, so ``k_rep0`` carries metres).
+Below ``reference_radius`` (30 m by default) the peak grows as ``b`` shrinks; above it the
+repulsion is scaled by ``b / reference_radius``, so the peak depends on ``k_rep0`` alone
+while the field's reach, ``a = b (1.734 + xi)`` along the relative velocity, keeps growing
+with ``b``: for a given gain a larger ``b`` starts the avoidance earlier and makes the
+detour longer. A peak below the attraction lets the UAV push through the field; a peak
+above it is not enough on its own when the field is small next to the UAV's turn radius
+(``V^2 / (g tan(max_bank))``, about 33 m at 15 m/s and 35 degrees), because the turn
+then starts too late.
 
 Everything here is a pure function of its arguments: the same grid gives the same arrays,
 with one worker or many.
