@@ -16,7 +16,7 @@ import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from wingfield import __version__
 from wingfield._atomic import write_text_atomic
@@ -46,6 +46,7 @@ FIGURES: Mapping[str, str] = {
     "fig6a": "three buildings and an intruder (Table 2)",
     "fig6b": "roll angle response in the buildings-and-intruder scenario",
     "jitter": "bank commands in dense traffic, without and with jitter suppression",
+    "sensitivity": "success rate and separation over a grid of k_rep0 and b",
 }
 
 PAPER_SCENARIOS = ("head-on", "narrow-gap", "four-uav-crossing", "buildings-and-intruder")
@@ -588,5 +589,47 @@ def reproduce(
 
 
 def sensitivity_section(out: Path, workers: int) -> tuple[str, list[Path]]:
-    """The gain sensitivity section and its figure."""
-    return "Not measured in this run.", []
+    """The gain sensitivity section and its figure ``sensitivity.png``.
+
+    The grid of :func:`~wingfield.analysis.sensitivity.sensitivity_grid` with its
+    defaults: ``k_rep0`` against ``b`` on a family of crossing encounters.
+    """
+    from wingfield.analysis.sensitivity import sensitivity_grid
+    from wingfield.viz.sensitivity_plot import plot_sensitivity
+
+    result = sensitivity_grid(workers=workers)
+    figure = save_figure(plot_sensitivity(result), out / "sensitivity.png", dpi=FIGURE_DPI)
+    radii = [f"{radius:g}" for radius in result.radius_values]
+
+    def grid(values: Any, digits: int) -> str:
+        rows = [
+            [f"{k_rep0:g}", *(_number(float(value), digits) for value in row)]
+            for k_rep0, row in zip(result.k_rep0_values, values, strict=True)
+        ]
+        return _table(("k_rep0 \\ b [m]", *radii), rows)
+
+    encounters = "; ".join(encounter.name for encounter in result.encounters)
+    text = "\n".join(
+        [
+            f"Each cell flies {len(result.encounters)} crossing encounters ({encounters}) "
+            "with the default law and that `k_rep0`, the intruder and the UAV both of "
+            "protected radius `b` (`wingfield.analysis.sensitivity`). A success is an "
+            "arrival with the separation never below `b`. The paper's choice is "
+            "`k_rep0 = 30` for `b = 30 m`.",
+            "",
+            "![sensitivity](sensitivity.png)",
+            "",
+            "Success rate:",
+            "",
+            grid(result.success_rate, 2),
+            "",
+            "Smallest separation over `b`:",
+            "",
+            grid(result.min_separation_ratio, 2),
+            "",
+            "Mean extra path length [m]:",
+            "",
+            grid(result.mean_extra_path_length, 0),
+        ]
+    )
+    return text, [figure]
