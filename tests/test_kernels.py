@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from wingfield.fields.cauchy import cauchy_force
-from wingfield.guidance import GuidanceParams, bank_command, guidance_commands, repulsive_force
+from wingfield.guidance import GuidanceMemory, GuidanceParams, guidance_step, repulsive_force
 from wingfield.io import load_scenario
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
@@ -188,6 +188,8 @@ def _crowd(
         (1, 2, 1, GuidanceParams()),
         (4, 6, 2, GuidanceParams(form="paper", attraction="linear", head_on_tie_break=False)),
         (5, 5, 2, GuidanceParams(method="none")),
+        (7, 4, 1, GuidanceParams(jitter_suppression=False)),
+        (8, 4, 2, GuidanceParams(command_filter_time=0.0, reversal_taper=0.5)),
     ],
 )
 def test_compiled_simulation_equals_simulate_with_and_without_cutoff(
@@ -224,6 +226,7 @@ def test_every_compiled_step_equals_the_numpy_step_in_dense_crowds(
         swarm.velocity[:] = swarm.airspeed[:, None] * np.stack(
             (np.cos(swarm.course), np.sin(swarm.course)), axis=-1
         )
+        swarm.memory[:] = trajectory.bank_command[step - 1] if step > 0 else np.nan
         swarm.steps_done = step
         swarm.step()
         np.testing.assert_array_equal(swarm.active, trajectory.active[step + 1])
@@ -266,6 +269,8 @@ def test_compiled_engine_rejects_laws_it_does_not_implement() -> None:
         stepper.simulate_compiled(scenario)
     with pytest.raises(ValueError, match="attraction"):
         stepper.simulate_compiled(_crowd(8, 2, 0, GuidanceParams(attraction="path")))
+    with pytest.raises(ValueError, match="contours"):
+        stepper.simulate_compiled(_crowd(8, 2, 0, GuidanceParams(contours="circular")))
 
 
 def test_compiled_swarm_counts_violations_like_the_metrics() -> None:
@@ -319,7 +324,8 @@ def test_fly_encounters_rejects_bad_shapes_and_values() -> None:
         stepper.fly_encounters(np.zeros((1, 2, 2)), np.ones((1, 2, 2)), 0.0, 30.0)
 
 
-def test_one_uav_command_equals_the_numpy_guidance() -> None:
+@pytest.mark.parametrize("previous", [math.nan, 0.2])
+def test_one_uav_command_equals_the_numpy_guidance_step(previous: float) -> None:
     rng = np.random.default_rng(11)
     obstacles = rng.uniform(-400.0, 400.0, (200, 2))
     velocities = rng.normal(0.0, 5.0, (200, 2))
@@ -329,13 +335,16 @@ def test_one_uav_command_equals_the_numpy_guidance() -> None:
         position = rng.uniform(-100.0, 100.0, 2)
         goal = np.array([2000.0, -300.0])
         velocity = 15.0 * np.array([[math.cos(course), math.sin(course)]])
-        _, course_cmd = guidance_commands(
-            position[None], velocity, goal[None], position[None], obstacles, velocities,
-            radii, np.ones((1, 200), dtype=bool), params,
+        expected, _ = guidance_step(
+            position[None], velocity, [course], [15.0], goal[None], position[None], obstacles,
+            velocities, radii, np.ones((1, 200), dtype=bool), params,
+            GuidanceMemory(np.array([previous])), 0.02,
         )  # fmt: skip
-        expected = float(bank_command(course_cmd, course, 15.0, params)[0])
-        got = stepper.one_uav_command(position, course, 15.0, goal, obstacles, velocities, radii)
-        assert got == pytest.approx(expected, abs=1e-12)
+        got = stepper.one_uav_command(
+            position, course, 15.0, goal, obstacles, velocities, radii,
+            previous_command=previous, dt=0.02,
+        )  # fmt: skip
+        assert got == pytest.approx(float(expected[0]), abs=1e-12)
 
 
 def test_compiled_results_are_deterministic() -> None:

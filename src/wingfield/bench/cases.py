@@ -387,8 +387,9 @@ def latency(n_obstacles: int, engine: str, quick: bool = False) -> list[Record]:
     if engine == "kernel":
         from wingfield.kernels.stepper import _one_command, guidance_parameter_row
 
-        state = np.array([position[0], position[1], course, SPEED])
-        row = guidance_parameter_row(params)[None, :]
+        # the onboard rate: 50 Hz; the memory holds a previous command
+        state = np.array([position[0], position[1], course, SPEED, 0.1])
+        row = guidance_parameter_row(params, 0.02)[None, :]
         goal_row = goal[None, :]
 
         def call() -> object:

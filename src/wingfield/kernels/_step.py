@@ -32,7 +32,9 @@ P_REFERENCE_RADIUS = 7
 P_HEADING_GAIN = 8
 P_MAX_BANK = 9
 P_REPEL = 10  # 1: Cauchy repulsion, 0: none
-PARAMETER_COLUMNS = 11
+P_TAPER = 11  # jitter suppression: width of the taper before half a turn (0: off)
+P_FILTER_WEIGHT = 12  # jitter suppression: 1 - exp(-dt / tau) of the lag (-1: off)
+PARAMETER_COLUMNS = 13
 
 
 @njit(cache=True, inline="always")
@@ -164,17 +166,29 @@ def bank_from_force(
     vy: float,
     course: float,
     airspeed: float,
-    heading_gain: float,
-    max_bank: float,
+    row: FloatArray,
+    previous: float,
     gravity: float,
 ) -> float:
-    """:func:`course_command` then :func:`bank_command` for one agent."""
+    """:func:`course_command`, :func:`bank_command` and :func:`filter_bank_command`.
+
+    ``previous`` is the agent's last command (its guidance memory; NaN before the first).
+    Returns the command to hold over the step, which is also the new memory.
+    """
     course_command = math.atan2(force_y, force_x)
     if not math.hypot(force_x, force_y) > 0.0:
         course_command = math.atan2(vy, vx)
     error = wrap_scalar(course_command - course)
-    bank = math.atan(airspeed * heading_gain * error / gravity)
-    return min(max_bank, max(-max_bank, bank))
+    max_bank = row[P_MAX_BANK]
+    bank = math.atan(airspeed * row[P_HEADING_GAIN] * error / gravity)
+    bank = min(max_bank, max(-max_bank, bank))
+    taper = row[P_TAPER]
+    if taper > 0.0:
+        bank = bank * min(1.0, max(0.0, (math.pi - abs(error)) / taper))
+    weight = row[P_FILTER_WEIGHT]
+    if weight >= 0.0 and not math.isnan(previous):
+        bank = previous + weight * (bank - previous)
+    return float(bank)
 
 
 @njit(cache=True, inline="always")

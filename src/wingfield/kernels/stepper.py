@@ -63,8 +63,8 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
 
-def guidance_parameter_row(params: GuidanceParams) -> FloatArray:
-    """The kernel's row of parameters for one guidance law.
+def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
+    """The kernel's row of parameters for one guidance law flown with step ``dt`` [s].
 
     Raises
     ------
@@ -80,6 +80,10 @@ def guidance_parameter_row(params: GuidanceParams) -> FloatArray:
             "the compiled engine supports attraction 'bounded' or 'linear', "
             f"got {params.attraction!r}"
         )
+    if params.contours != "ellipse":
+        raise ValueError(
+            f"the compiled engine supports contours 'ellipse', got {params.contours!r}"
+        )
     row = np.zeros(PARAMETER_COLUMNS)
     row[_step.P_LINEAR] = 1.0 if params.attraction == "linear" else 0.0
     row[_step.P_K_ATT] = params.k_att
@@ -92,6 +96,12 @@ def guidance_parameter_row(params: GuidanceParams) -> FloatArray:
     row[_step.P_HEADING_GAIN] = params.heading_gain
     row[_step.P_MAX_BANK] = params.max_bank
     row[_step.P_REPEL] = 1.0 if params.method == "cauchy" else 0.0
+    jitter = params.jitter_suppression
+    row[_step.P_TAPER] = params.reversal_taper if jitter else 0.0
+    filtered = jitter and params.command_filter_time > 0.0
+    row[_step.P_FILTER_WEIGHT] = (
+        -math.expm1(-dt / params.command_filter_time) if filtered else -1.0
+    )
     return row
 
 
@@ -301,6 +311,7 @@ def _swarm_step_source(
     polynomial: bool,
     gravity: float,
     command: FloatArray,
+    memory: FloatArray,
     arrived: BoolArray,
     entry: FloatArray,
     check: bool,
@@ -367,9 +378,9 @@ def _swarm_step_source(
             )  # fmt: skip
             command[agent] = bank_from_force(
                 force_x, force_y, velocity[agent, 0], velocity[agent, 1], course[agent],
-                airspeed[agent], params[agent, _step.P_HEADING_GAIN],
-                params[agent, _step.P_MAX_BANK], gravity,
+                airspeed[agent], params[agent], memory[agent], gravity,
             )  # fmt: skip
+            memory[agent] = command[agent]
     blocks = (count + _BLOCK - 1) // _BLOCK
     for block in prange(blocks):
         first = block * _BLOCK
@@ -476,7 +487,7 @@ class CompiledSwarm:
         self.n_agents = n_agents = len(agents)
         self.n_obstacles = n_obstacles = len(scenario.obstacles)
         self.dt = dt = scenario.dt
-        self.params = np.array([guidance_parameter_row(a.guidance) for a in agents])
+        self.params = np.array([guidance_parameter_row(a.guidance, dt) for a in agents])
         self.start = np.array([a.start for a in agents], dtype=np.float64)
         self.goal = np.array([a.goal for a in agents], dtype=np.float64)
         self.airspeed = np.array([a.airspeed for a in agents], dtype=np.float64)
@@ -534,6 +545,8 @@ class CompiledSwarm:
         self._arrived = np.zeros(n_agents, dtype=bool)
         self._entry = np.zeros(n_agents)
         self._command = np.zeros(n_agents)
+        #: The guidance memory: each agent's last bank command (NaN before the first).
+        self.memory = np.full(n_agents, np.nan)
         self.last_command = np.zeros(n_agents)
         self.velocity = np.ascontiguousarray(
             self.airspeed[:, None] * np.stack((np.cos(self.course), np.sin(self.course)), axis=-1)
@@ -627,6 +640,7 @@ class CompiledSwarm:
             self.polynomial,
             self.vehicle.gravity,
             self._command,
+            self.memory,
             self._arrived,
             self._entry,
             check,
@@ -788,6 +802,7 @@ def _fly_batch(
         vx = np.empty(agents)
         vy = np.empty(agents)
         command = np.zeros(agents)
+        memory = np.full(agents, np.nan)
         old = np.empty((agents, 2))
         body_x = np.empty(agents)
         body_y = np.empty(agents)
@@ -822,16 +837,10 @@ def _fly_batch(
                     no_radius, False, no_index, 0.0, 0.0, 1.0, 1, 1,
                 )  # fmt: skip
                 command[agent] = bank_from_force(
-                    force_x,
-                    force_y,
-                    vx[agent],
-                    vy[agent],
-                    course[agent],
-                    speed[agent],
-                    own_params[agent, _step.P_HEADING_GAIN],
-                    own_params[agent, _step.P_MAX_BANK],
-                    gravity,
-                )
+                    force_x, force_y, vx[agent], vy[agent], course[agent], speed[agent],
+                    own_params[agent], memory[agent], gravity,
+                )  # fmt: skip
+                memory[agent] = command[agent]
             old[:, :] = position
             for agent in range(agents):
                 if active[agent]:
@@ -967,7 +976,7 @@ def fly_encounters(
         arrive = np.maximum(10.0, turn)
     else:
         arrive = np.full(shape, float(goal_radius))
-    row = guidance_parameter_row(params)
+    row = guidance_parameter_row(params, dt)
     rows = np.ascontiguousarray(np.broadcast_to(row, (*shape, row.size)))
     offset = goal_array - start_array
     course = wrap_angle(np.arctan2(offset[..., 1], offset[..., 0]))
@@ -999,7 +1008,7 @@ def _one_command(
     params: FloatArray,
     gravity: float,
 ) -> float:
-    # state: x, y, course, airspeed
+    # state: x, y, course, airspeed, last command (NaN: none)
     x = state[0:1]
     y = state[1:2]
     vx = np.empty(1)
@@ -1015,9 +1024,8 @@ def _one_command(
         obstacle_radius, cutoff, False, no_index, 0.0, 0.0, 1.0, 1, 1,
     )  # fmt: skip
     return bank_from_force(
-        force_x, force_y, vx[0], vy[0], state[2], state[3],
-        params[0, _step.P_HEADING_GAIN], params[0, _step.P_MAX_BANK], gravity,
-    )  # fmt: skip
+        force_x, force_y, vx[0], vy[0], state[2], state[3], params[0], state[4], gravity
+    )
 
 
 def one_uav_command(
@@ -1030,12 +1038,14 @@ def one_uav_command(
     obstacle_radius: FloatArray,
     params: GuidanceParams | None = None,
     *,
+    previous_command: float = math.nan,
+    dt: float = 0.02,
     gravity: float = 9.80665,
 ) -> float:
     """One guidance call for one UAV among M bodies: the bank command [rad].
 
-    The onboard use: :func:`wingfield.guidance.guidance_commands` followed by
-    :func:`wingfield.guidance.bank_command`, compiled and without threads.
+    The onboard use: :func:`wingfield.guidance.guidance_step` for one UAV (net force,
+    course and bank command, jitter suppression), compiled and without threads.
 
     Parameters
     ----------
@@ -1046,10 +1056,16 @@ def one_uav_command(
     obstacle_position, obstacle_velocity : ndarray, shape (M, 2)
     obstacle_radius : ndarray, shape (M,)
     params : GuidanceParams, optional
+    previous_command : float
+        The last command returned (the guidance memory) [rad]; NaN for the first call.
+    dt : float
+        [s] How long the command will be held (50 Hz: 0.02 s).
     gravity : float
     """
-    row = guidance_parameter_row(params or GuidanceParams())[None, :]
-    state = np.array([position[0], position[1], course, airspeed], dtype=np.float64)
+    row = guidance_parameter_row(params or GuidanceParams(), dt)[None, :]
+    state = np.array(
+        [position[0], position[1], course, airspeed, previous_command], dtype=np.float64
+    )
     return float(
         _one_command(
             state,
