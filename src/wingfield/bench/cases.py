@@ -167,21 +167,30 @@ def traffic_scenario(n_agents: int, seed: int = 7) -> Scenario:
     side = 200.0 * math.sqrt(n_agents)
     spacing = 4.0 * RADIUS
 
-    def spread() -> FloatArray:
-        points: list[FloatArray] = []
-        while len(points) < n_agents:
+    def spread(avoid: FloatArray | None) -> FloatArray:
+        # rejection sampling; a cell grid of side `spacing` keeps it O(N)
+        points = np.empty((n_agents, 2))
+        cells: dict[tuple[int, int], list[int]] = {}
+        count = 0
+        while count < n_agents:
             candidate = rng.uniform(0.0, side, 2)
-            if all(np.hypot(*(candidate - p)) >= spacing for p in points[-2000:]) and all(
-                np.hypot(*(candidate - p)) >= spacing for p in points[:-2000]
-            ):
-                points.append(candidate)
-        return np.array(points)
+            if avoid is not None and math.hypot(*(candidate - avoid[count])) < spacing:
+                continue
+            column, row = int(candidate[0] // spacing), int(candidate[1] // spacing)
+            near = [
+                index
+                for dc in (-1, 0, 1)
+                for dr in (-1, 0, 1)
+                for index in cells.get((column + dc, row + dr), [])
+            ]
+            if all(math.hypot(*(candidate - points[index])) >= spacing for index in near):
+                points[count] = candidate
+                cells.setdefault((column, row), []).append(count)
+                count += 1
+        return points
 
-    starts = spread()
-    goals = spread()
-    for index in range(n_agents):
-        while np.hypot(*(goals[index] - starts[index])) < spacing:
-            goals[index] = rng.uniform(0.0, side, 2)
+    starts = spread(None)
+    goals = spread(starts)
     longest = float(np.max(np.hypot(*(goals - starts).T)))
     agents = tuple(
         AgentSpec(

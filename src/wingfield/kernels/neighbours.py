@@ -67,8 +67,8 @@ def build_cell_grid(
     columns = int((high_x - low_x) / size) + 1
     rows = int((high_y - low_y) / size) + 1
     limit = 4 * included + 16
-    if columns * rows > limit:
-        size = size * math.sqrt(columns * rows / limit) * 1.0001
+    while columns * rows > limit:
+        size = size * max(1.01, math.sqrt(columns * rows / limit))
         columns = int((high_x - low_x) / size) + 1
         rows = int((high_y - low_y) / size) + 1
     cells = columns * rows

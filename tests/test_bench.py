@@ -1,0 +1,129 @@
+"""The benchmark suite: its cases produce well-formed records; nothing here is timed."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from wingfield.cli import main
+
+cases = pytest.importorskip("wingfield.bench.cases")
+runner = pytest.importorskip("wingfield.bench.runner")
+
+KEYS = {"case", "n_agents", "steps", "agent_steps_per_s", "pair_evals_per_s", "all_reached",
+        "violations"}  # fmt: skip
+
+
+def _check(record: dict[str, object], case: str) -> None:
+    assert set(record) >= KEYS
+    assert record["case"] == case
+    json.dumps(record, allow_nan=False)
+    for key in ("agent_steps_per_s", "pair_evals_per_s"):
+        value = record[key]
+        assert value is None or (isinstance(value, float) and math.isfinite(value) and value > 0)
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy", "probe"])
+def test_allpairs_case_reports_pair_evaluations(engine: str) -> None:
+    (record,) = cases.allpairs(60, engine, quick=True)
+    _check(record, "allpairs")
+    assert record["n_agents"] == 60 and record["pair_evals_per_s"] is not None
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy+ckdtree"])
+def test_swarm_case_reports_agent_steps(engine: str) -> None:
+    (record,) = cases.swarm(24, engine, quick=True)
+    _check(record, "swarm")
+    assert record["steps"] == 50 and record["agent_steps_per_s"] is not None
+    if engine == "kernel":
+        assert record["violations"] == 0
+
+
+def test_traffic_case_flies_until_every_uav_arrives() -> None:
+    (record,) = cases.traffic(12, "kernel")
+    _check(record, "traffic")
+    assert isinstance(record["all_reached"], bool)
+    assert isinstance(record["violations"], int)
+    assert record["arrived"] <= 12
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy"])
+def test_latency_case_reports_percentiles(engine: str) -> None:
+    (record,) = cases.latency(20, engine, quick=True)
+    _check(record, "latency")
+    assert 0.0 < record["p50_us"] <= record["p99_us"]
+
+
+def test_encounters_case_reports_encounters_per_second() -> None:
+    (record,) = cases.encounters(4, "kernel")
+    _check(record, "encounters")
+    assert record["encounters"] == 4 and record["encounters_per_s"] > 0
+
+
+def test_unknown_engine_is_refused() -> None:
+    with pytest.raises(ValueError, match="engine"):
+        cases.swarm(10, "rvo2")
+
+
+def test_circle_scenario_puts_each_uav_opposite_its_goal() -> None:
+    scenario = cases.circle_scenario(10, 100.0)
+    start = np.array([a.start for a in scenario.agents])
+    goal = np.array([a.goal for a in scenario.agents])
+    np.testing.assert_allclose(np.hypot(*start.T), 80.0)
+    np.testing.assert_allclose(goal, -start)
+    assert scenario.dt == cases.SWARM_DT
+
+
+def test_traffic_scenario_keeps_starts_and_goals_apart_and_is_reproducible() -> None:
+    first = cases.traffic_scenario(60)
+    second = cases.traffic_scenario(60)
+    assert first == second
+    for points in (
+        np.array([a.start for a in first.agents]),
+        np.array([a.goal for a in first.agents]),
+    ):
+        distance = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+        np.fill_diagonal(distance, np.inf)
+        assert distance.min() >= 4 * cases.RADIUS
+        assert points.min() >= 0.0 and points.max() <= 200.0 * math.sqrt(60)
+
+
+def test_ratios_compare_kernels_to_their_baselines() -> None:
+    def record(case: str, engine: str, n: int, **values: float) -> dict[str, object]:
+        base: dict[str, object] = {"case": case, "engine": engine, "n_agents": n}
+        base.update(values)
+        return base
+
+    records = runner.add_ratios(
+        [
+            record("allpairs", "kernel", 1000, pair_evals_per_s=6e8),
+            record("allpairs", "numpy", 1000, pair_evals_per_s=2e7),
+            record("allpairs", "probe", 1000, pair_evals_per_s=8e8),
+            record("swarm", "kernel", 5000, agent_steps_per_s=5e6),
+            record("swarm", "numpy+ckdtree", 5000, agent_steps_per_s=1e6),
+        ]
+    )
+    assert records[0]["ratios"] == {"vs_numpy": 30.0, "vs_probe": 0.75, "vs_bound_9e8": 0.667}
+    assert records[3]["ratios"]["vs_numpy_ckdtree"] == 5.0
+    assert records[3]["ratios"]["vs_rvo2_2_threads_4.9e6"] == pytest.approx(1.02, abs=1e-3)
+    assert "ratios" not in records[1]
+    table = runner.format_table(records)
+    assert "vs_numpy = 30" in table
+
+
+def test_cli_bench_refuses_unknown_case(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--case", "nope"]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("wingfield: error: --case") and "nope" in error
+
+
+def test_cli_bench_json_runs_cases_in_subprocesses(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--quick", "--json", "--case", "latency"]) == 0
+    records = json.loads(capsys.readouterr().out)
+    assert [r["engine"] for r in records] == ["kernel", "numpy"]
+    for item in records:
+        _check(item, "latency")
+        assert item["peak_rss_mb"] > 0 and item["quick"] is True
