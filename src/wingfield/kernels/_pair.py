@@ -149,13 +149,12 @@ def guided_pair(
     inverse_speed = 1.0 / (speed if moving else 1.0)
     cos_v = vx * inverse_speed
     sin_v = vy * inverse_speed
-    # the tie-break, without branches (band = 0 gives a zero shift)
-    distance = math.sqrt(px * px + py * py)
-    inverse_distance = 1.0 / (distance if distance > 0.0 else 1.0)
-    xi = -(px * cos_v + py * sin_v) * inverse_distance
+    # the tie-break, without branches (band = 0 gives a zero shift); closing (xi > 0)
+    # is rel_pos . rel_vel < 0, so no length is needed here
+    along = px * cos_v + py * sin_v
     lateral = px * sin_v - py * cos_v
     edge = band * b
-    inside = moving & (xi > 0.0) & (abs(lateral) < edge)
+    inside = moving & (along < 0.0) & (abs(lateral) < edge)
     shift = edge - lateral if inside else 0.0
     px = px + shift * sin_v
     py = py - shift * cos_v
