@@ -90,7 +90,8 @@ def allpairs(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
     """
     position, velocity, radius = _random_swarm(n_agents)
     pairs = n_agents * (n_agents - 1)
-    repeats = 2 if quick else 5
+    # short calls: many repetitions, the best kept (the machine may be shared)
+    repeats = 5 if quick else (30 if n_agents <= 2000 else 5)
     if engine == "kernel":
         from wingfield.kernels.field import all_pairs_force
 
