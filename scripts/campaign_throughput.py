@@ -1,0 +1,215 @@
+"""Throughput of the campaign engine against a plain scalar Python encounter loop.
+
+Both fly the same pairwise encounters (non-cooperative intruder, the default Cauchy law
+with jitter suppression, the same fixed-wing model and step), each flown twice (with the
+law and unmitigated), with the same metrics. The scalar loop uses the math module, one
+encounter and one body at a time; the campaign engine is timed everything included
+(sampling, both flights, metrics, Parquet part files, summary), in one process and with
+local worker processes. The scalar loop's results are checked against the engine's.
+
+Usage::
+
+    python scripts/campaign_throughput.py [--runs 4000] [--scalar-runs 40] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from wingfield.campaign import CampaignSpec, run_campaign, sample_batch
+from wingfield.campaign.results import read_runs
+from wingfield.guidance import GuidanceParams
+from wingfield.models.fixed_wing import FixedWingParams, roll_transition_matrix
+
+GRAVITY = 9.80665
+
+
+def _wrap(angle: float) -> float:
+    wrapped = math.fmod(angle + math.pi, 2.0 * math.pi)
+    if wrapped < 0.0:
+        wrapped += 2.0 * math.pi
+    wrapped -= math.pi
+    return wrapped - 2.0 * math.pi if wrapped >= math.pi else wrapped
+
+
+def _cauchy(dx: float, dy: float, vx: float, vy: float, b: float, p: GuidanceParams):
+    """Gradient-form Cauchy force with the head-on tie-break, one body (math module)."""
+    speed = math.hypot(vx, vy)
+    distance = math.hypot(dx, dy)
+    if speed > 0.0:
+        theta = math.atan2(vy, vx)
+    elif distance > 0.0:
+        theta = math.atan2(-dy, -dx)
+    else:
+        theta = 0.0
+    xi = 0.0
+    if speed > 0.0 and distance > 0.0:
+        xi = max(-1.0, min(1.0, -(dx * vx + dy * vy) / (distance * speed)))
+    if p.head_on_tie_break and p.tie_break_band > 0.0 and speed > 0.0 and xi > 0.0:
+        nx, ny = math.sin(theta), -math.cos(theta)
+        lateral = dx * nx + dy * ny
+        edge = p.tie_break_band * b
+        if abs(lateral) < edge:
+            dx += (edge - lateral) * nx
+            dy += (edge - lateral) * ny
+            distance = math.hypot(dx, dy)
+            xi = 0.0
+            if distance > 0.0:
+                xi = max(-1.0, min(1.0, -(dx * vx + dy * vy) / (distance * speed)))
+    k_rep = p.k_rep0 * (math.sin(0.5 * math.pi * xi) + 1.0)
+    a = b * (1.734 + xi)
+    c, s = math.cos(theta), math.sin(theta)
+    x = dx * c + dy * s
+    y = dx * s - dy * c
+    xs, ys = x / a, y / b
+    u = 1.0 + p.gamma * (xs * xs + ys * ys)
+    amplitude = 2.0 * k_rep / u
+    along, across = (xs / u) / a, (ys / u) / b
+    scale = max(1.0, b / p.reference_radius) if p.reference_radius > 0.0 else 1.0
+    return (
+        scale * amplitude * (along * c + across * s),
+        scale * amplitude * (along * s - across * c),
+    )
+
+
+def fly_scalar(
+    start, goal, speed, obstacle, velocity, b, n_steps, dt, p: GuidanceParams, model
+) -> tuple[float, bool, float]:
+    """One encounter, one step at a time: (min separation, reached, time to goal)."""
+    m00, m01, m10, m11 = roll_transition_matrix(model, dt / 10).ravel().tolist()
+    substeps = max(1, math.ceil(dt / model.max_substep - 1e-9))
+    substep = dt / substeps
+    x, y = start
+    course = _wrap(math.atan2(goal[1] - y, goal[0] - x))
+    bank = roll = 0.0
+    last = math.nan
+    goal_radius = max(10.0, speed**2 / (GRAVITY * math.tan(p.max_bank)))
+    weight = -math.expm1(-dt / p.command_filter_time)
+    separation = math.inf
+    for step in range(n_steps):
+        ox = obstacle[0] + velocity[0] * (step * dt)
+        oy = obstacle[1] + velocity[1] * (step * dt)
+        vx, vy = speed * math.cos(course), speed * math.sin(course)
+        fx, fy = 2.0 * p.k_att * (goal[0] - x), 2.0 * p.k_att * (goal[1] - y)
+        size = math.hypot(fx, fy)
+        if size > p.max_attraction:
+            fx, fy = fx * p.max_attraction / size, fy * p.max_attraction / size
+        if p.method == "cauchy":
+            rx, ry = _cauchy(x - ox, y - oy, vx - velocity[0], vy - velocity[1], b, p)
+            fx, fy = fx + rx, fy + ry
+        course_cmd = math.atan2(fy, fx) if math.hypot(fx, fy) > 0.0 else math.atan2(vy, vx)
+        error = _wrap(course_cmd - course)
+        command = math.atan(speed * p.heading_gain * error / GRAVITY)
+        command = max(-p.max_bank, min(p.max_bank, command))
+        if p.jitter_suppression:
+            command *= max(0.0, min(1.0, (math.pi - abs(error)) / p.reversal_taper))
+            command = command if math.isnan(last) else last + weight * (command - last)
+            last = command
+        old_x, old_y = x, y
+        tan_bank = math.tan(bank)
+        for _ in range(substeps):
+            offset = bank - command
+            bank = command + m00 * offset + m01 * roll
+            roll = m10 * offset + m11 * roll
+            new_tan = math.tan(bank)
+            turn = 0.5 * (tan_bank + new_tan) * GRAVITY / speed * substep
+            half = 0.5 * turn
+            chord = speed * substep * (math.sin(half) / half if half != 0.0 else 1.0)
+            x += chord * math.cos(course + half)
+            y += chord * math.sin(course + half)
+            course += turn
+            tan_bank = new_tan
+        course = _wrap(course)
+        # separation within the step
+        sx, sy = old_x - ox, old_y - oy
+        ex = x - (obstacle[0] + velocity[0] * ((step + 1) * dt))
+        ey = y - (obstacle[1] + velocity[1] * ((step + 1) * dt))
+        mx, my = ex - sx, ey - sy
+        length = mx * mx + my * my
+        fraction = min(1.0, max(0.0, -(sx * mx + sy * my) / length)) if length > 0 else 0.0
+        separation = min(separation, math.hypot(sx + fraction * mx, sy + fraction * my))
+        # arrival within the step
+        gx, gy = old_x - goal[0], old_y - goal[1]
+        mx, my = x - old_x, y - old_y
+        length = mx * mx + my * my
+        fraction = min(1.0, max(0.0, -(gx * mx + gy * my) / length)) if length > 0 else 0.0
+        if math.hypot(gx + fraction * mx, gy + fraction * my) <= goal_radius:
+            qa, qb = length, gx * mx + gy * my
+            qc = gx * gx + gy * gy - goal_radius**2
+            root = (-qb - math.sqrt(max(qb * qb - qa * qc, 0.0))) / qa if qa > 0 else 0.0
+            entry = 0.0 if qc <= 0.0 else min(1.0, max(0.0, root))
+            return separation, True, step * dt + entry * dt
+    return separation, False, math.nan
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=4000, help="encounters for the engine")
+    parser.add_argument("--scalar-runs", type=int, default=40, help="encounters for the loop")
+    parser.add_argument("--workers", type=int, default=2, help="local worker processes")
+    arguments = parser.parse_args()
+
+    spec = CampaignSpec(name="throughput", runs=arguments.runs, seed=2026)
+    params = spec.guidance
+    model = FixedWingParams()
+    setup = sample_batch(spec, np.arange(arguments.scalar_runs, dtype=np.int64))
+    began = time.perf_counter()
+    scalar = []
+    for row in range(arguments.scalar_runs):
+        flights = []
+        for law in (params, GuidanceParams(method="none")):
+            flights.append(
+                fly_scalar(
+                    tuple(setup.start[row, 0]),
+                    tuple(setup.goal[row, 0]),
+                    float(setup.airspeed[row, 0]),
+                    tuple(setup.obstacle_start[row, 0]),
+                    tuple(setup.obstacle_velocity[row, 0]),
+                    float(setup.radius[row, 1]),
+                    int(setup.n_steps[row]),
+                    spec.dt,
+                    law,
+                    model,
+                )
+            )
+        scalar.append(flights)
+    scalar_time = (time.perf_counter() - began) / arguments.scalar_runs
+
+    timings = {}
+    for workers in (1, arguments.workers):
+        folder = Path(tempfile.mkdtemp(prefix="wingfield-throughput-"))
+        try:
+            began = time.perf_counter()
+            run_campaign(spec, folder, workers=workers)
+            timings[workers] = (time.perf_counter() - began) / spec.runs
+            rows = read_runs(folder)
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+    deviation = max(
+        abs(flights[0][0] - rows["min_separation_m"][row])
+        + abs(flights[1][0] - rows["unmitigated_min_separation_m"][row])
+        for row, flights in enumerate(scalar)
+    )
+    agree = all(flights[0][1] == rows["reached"][row] for row, flights in enumerate(scalar))
+    print(f"scalar loop: {scalar_time * 1e3:.1f} ms per encounter ({arguments.scalar_runs} runs)")
+    for workers, per_run in timings.items():
+        print(
+            f"campaign, {workers} worker(s): {per_run * 1e3:.2f} ms per encounter "
+            f"({spec.runs} runs, everything included): {scalar_time / per_run:.1f}x, "
+            f"{1e6 * per_run / 60:.0f} min per million"
+        )
+    print(
+        f"largest min-separation difference, loop vs engine: {deviation:.2e} m; "
+        f"arrivals agree: {agree}"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+"""One batch of runs: sample, fly with and without avoidance, and tabulate.
+
+:func:`run_batch` is what every engine executes; it depends only on the spec and the
+batch index, so the rows of a batch are the same whichever process or machine flies it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from wingfield.campaign.sampling import sample_batch
+from wingfield.campaign.simulator import BatchFlight, fly_batch, unmitigated
+from wingfield.campaign.spec import CampaignSpec
+
+__all__ = ["RESULT_COLUMNS", "run_batch"]
+
+#: Result columns of every run, after the run id and the sampled parameters.
+RESULT_COLUMNS: tuple[str, ...] = (
+    "min_separation_m",
+    "violated",
+    "reached",
+    "time_to_goal_s",
+    "extra_path_m",
+    "max_bank_deg",
+    "bank_reversals",
+    "unmitigated_min_separation_m",
+    "unmitigated_violated",
+    "unmitigated_reached",
+    "unmitigated_time_to_goal_s",
+)
+
+
+def _own(flight: BatchFlight, multi: bool) -> dict[str, NDArray[np.generic]]:
+    """Per-run figures: the own UAV's (agent 0) in a pairwise encounter; in a multi-UAV
+    encounter all reached, the latest arrival, the mean extra path, the largest bank and
+    the total reversals."""
+    if multi:
+        reached = np.all(flight.reached, axis=1)
+        time = np.where(reached, np.max(flight.time_to_goal, axis=1, initial=-np.inf), np.nan)
+        extra = np.mean(flight.extra_path_length, axis=1)
+        bank = np.max(flight.max_bank, axis=1)
+        reversals = np.sum(flight.bank_reversals, axis=1)
+    else:
+        reached = flight.reached[:, 0]
+        time = flight.time_to_goal[:, 0]
+        extra = flight.extra_path_length[:, 0]
+        bank = flight.max_bank[:, 0]
+        reversals = flight.bank_reversals[:, 0]
+    return {
+        "min_separation_m": flight.min_separation,
+        "violated": flight.violated,
+        "reached": reached,
+        "time_to_goal_s": time,
+        "extra_path_m": extra,
+        "max_bank_deg": np.degrees(bank),
+        "bank_reversals": reversals.astype(np.int64),
+    }
+
+
+def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
+    """Fly batch ``index`` of a campaign, with the law and unmitigated.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    index : int
+        Batch index, ``0 <= index < spec.n_batches``.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Columns of one row per run: ``run_id``, the sampled parameters, then
+        :data:`RESULT_COLUMNS`.
+    """
+    if not 0 <= index < spec.n_batches:
+        raise ValueError(f"batch index must lie in [0, {spec.n_batches}), got {index!r}")
+    start, stop = spec.batch_range(index)
+    setup = sample_batch(spec, np.arange(start, stop, dtype=np.int64))
+    multi = spec.encounter.kind == "multi"
+    guided = _own(fly_batch(setup, spec.guidance, spec.dt), multi)
+    plain = _own(fly_batch(setup, unmitigated(spec.guidance), spec.dt, faults=False), multi)
+    columns: dict[str, NDArray[np.generic]] = {"run_id": setup.run_id}
+    columns.update(setup.parameters)
+    columns.update(guided)
+    columns["unmitigated_min_separation_m"] = plain["min_separation_m"]
+    columns["unmitigated_violated"] = plain["violated"]
+    columns["unmitigated_reached"] = plain["reached"]
+    columns["unmitigated_time_to_goal_s"] = plain["time_to_goal_s"]
+    return columns

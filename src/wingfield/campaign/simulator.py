@@ -1,0 +1,353 @@
+"""The batched simulator: B independent encounters of the same shape, flown at once.
+
+It is :func:`wingfield.sim.simulate` with a leading batch axis: every step computes each
+UAV's command from one snapshot with :func:`wingfield.guidance.guidance_commands` and
+:func:`~wingfield.guidance.bank_command`, moves every UAV with
+:func:`wingfield.models.coordinated_turn_step`, and detects arrival within the step at
+the goal-radius crossing. The metrics follow :mod:`wingfield.metrics`: separation is the
+closest approach within each step, the bank-reversal count has a 0.5 degree dead band,
+extra path is measured up to where the UAV stopped. They are accumulated step by step, so
+no trajectory is kept (except on request, for tests).
+
+Runs never interact: all arithmetic is elementwise along the batch axis and nothing is
+reduced across runs, so a run's result does not depend on the other runs of its batch.
+Each run ends at its own step count, or when all its UAVs have arrived. Finished runs
+are dropped from the arrays as the batch goes on (which changes no run's arithmetic).
+The guidance memory of jitter suppression (the last bank command of each UAV) is carried
+from step to step exactly as :func:`~wingfield.sim.simulate` carries it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from wingfield.campaign.faults import Tracks
+from wingfield.campaign.sampling import BatchSetup
+from wingfield.fields._vectors import FloatArray
+from wingfield.guidance import GuidanceMemory, GuidanceParams, guidance_step
+from wingfield.metrics import DEFAULT_REVERSAL_DEADBAND
+from wingfield.models.fixed_wing import (
+    FixedWingParams,
+    FixedWingState,
+    coordinated_turn_step,
+    initial_state,
+)
+from wingfield.sim.simulate import closest_point_on_segment
+
+__all__ = ["BatchFlight", "fly_batch"]
+
+
+@dataclass(frozen=True)
+class BatchFlight:
+    """Results of B runs of N UAVs.
+
+    Attributes
+    ----------
+    pair_min_separation : ndarray, shape (B, P)
+        Closest approach of each pair [m] (infinite if never flown together), for the
+        pairs of :attr:`pairs`.
+    pairs : tuple of (int, int)
+        Body indices (agents first, then obstacles) of each pair with at least one agent.
+    pair_radius : ndarray, shape (B, P)
+        The protected radius of each pair (the larger ``b``) [m].
+    reached : ndarray of bool, shape (B, N)
+    time_to_goal : ndarray, shape (B, N)
+        [s], NaN where not reached.
+    path_length, extra_path_length : ndarray, shape (B, N)
+        [m]
+    max_bank : ndarray, shape (B, N)
+        [rad]
+    bank_reversals : ndarray of int64, shape (B, N)
+    steps : ndarray of int64, shape (B,)
+        Steps each run was flown.
+    position : ndarray, shape (B, T, N, 2) or None
+        Every sample, when recorded; samples after a run ended repeat its last one.
+    """
+
+    pair_min_separation: FloatArray
+    pairs: tuple[tuple[int, int], ...]
+    pair_radius: FloatArray
+    reached: NDArray[np.bool_]
+    time_to_goal: FloatArray
+    path_length: FloatArray
+    extra_path_length: FloatArray
+    max_bank: FloatArray
+    bank_reversals: NDArray[np.int64]
+    steps: NDArray[np.int64]
+    position: FloatArray | None = None
+
+    @property
+    def min_separation(self) -> FloatArray:
+        """Smallest separation over all pairs of each run ``(B,)`` [m]."""
+        result: FloatArray = np.min(self.pair_min_separation, axis=1)
+        return result
+
+    @property
+    def violated(self) -> NDArray[np.bool_]:
+        """Whether any pair of each run came within its protected radius ``(B,)``."""
+        result: NDArray[np.bool_] = np.any(self.pair_min_separation < self.pair_radius, axis=1)
+        return result
+
+
+def _entry_fraction(offset: FloatArray, motion: FloatArray, radius: FloatArray) -> FloatArray:
+    """First fraction of a step at which ``|offset + s motion|`` falls to ``radius``."""
+    a = np.sum(motion * motion, axis=-1)
+    b = np.sum(offset * motion, axis=-1)
+    c = np.sum(offset * offset, axis=-1) - radius**2
+    discriminant = np.maximum(b * b - a * c, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.where(a > 0.0, (-b - np.sqrt(discriminant)) / a, 0.0)
+    result: FloatArray = np.where(c <= 0.0, 0.0, np.clip(root, 0.0, 1.0))
+    return result
+
+
+def _freeze(old: FixedWingState, new: FixedWingState, moving: NDArray[np.bool_]) -> FixedWingState:
+    return FixedWingState(
+        np.where(moving[..., None], new.position, old.position),
+        np.where(moving, new.course, old.course),
+        np.where(moving, new.bank, old.bank),
+        np.where(moving, new.roll_rate, old.roll_rate),
+        old.airspeed,
+    )
+
+
+def fly_batch(
+    setup: BatchSetup,
+    params: GuidanceParams,
+    dt: float,
+    *,
+    faults: bool = True,
+    vehicle: FixedWingParams | None = None,
+    record: bool = False,
+    deadband: float = DEFAULT_REVERSAL_DEADBAND,
+) -> BatchFlight:
+    """Fly B encounters at once.
+
+    Parameters
+    ----------
+    setup : BatchSetup
+        Starts, goals, obstacles, step counts and fault levels of each run.
+    params : GuidanceParams
+        The law every UAV runs (``method="none"`` for the unmitigated flight).
+    dt : float
+        Step [s].
+    faults : bool
+        Perceive the other bodies through the fault models of ``setup`` (ignored when
+        the law ignores them, ``method="none"``); false: perfect knowledge.
+    vehicle : FixedWingParams, optional
+    record : bool
+        Keep every sample's positions (for tests and plots).
+    deadband : float
+        Dead band of the bank-reversal count [rad].
+
+    Returns
+    -------
+    BatchFlight
+    """
+    vehicle = vehicle or FixedWingParams()
+    size, n_agents, _ = setup.start.shape
+    n_obstacles = setup.obstacle_start.shape[1]
+    n_bodies = n_agents + n_obstacles
+    max_steps = int(np.max(setup.n_steps)) if size else 0
+
+    pairs = tuple((i, j) for i in range(n_agents) for j in range(i + 1, n_bodies))
+    first = np.array([i for i, _ in pairs], dtype=np.intp)
+    second = np.array([j for _, j in pairs], dtype=np.intp)
+    # each UAV sees every body but itself
+    others = np.array(
+        [[j for j in range(n_bodies) if j != i] for i in range(n_agents)], dtype=np.intp
+    ).reshape(n_agents, n_bodies - 1)
+    observer = np.arange(n_agents, dtype=np.intp)[:, None]
+    obstacle_ones = np.ones((size, n_obstacles), dtype=bool)
+    tracks = None
+    if faults and params.method != "none" and setup.has_faults:
+        tracks = Tracks.create(
+            setup.noise_key,
+            setup.position_noise,
+            setup.latency_steps,
+            setup.interval_steps,
+            setup.dropout_probability,
+            n_agents,
+            n_bodies,
+        )
+
+    state = initial_state(setup.start, setup.course, setup.airspeed)
+    # every per-run array, batch axis first; finished runs are dropped from all of them
+    run: dict[str, NDArray[Any]] = {
+        "row": np.arange(size, dtype=np.intp),
+        "start": setup.start,
+        "goal": setup.goal,
+        "goal_radius": setup.goal_radius,
+        "n_steps": setup.n_steps,
+        "obstacle_start": setup.obstacle_start,
+        "obstacle_velocity": setup.obstacle_velocity,
+        "radius": setup.radius,
+        "position": state.position,
+        "course": state.course,
+        "bank": state.bank,
+        "roll_rate": state.roll_rate,
+        "airspeed": state.airspeed,
+        "memory": np.full((size, n_agents), np.nan),
+        "active": np.ones((size, n_agents), dtype=bool),
+        "reached": np.zeros((size, n_agents), dtype=bool),
+        "time_to_goal": np.full((size, n_agents), np.nan),
+        "separation": np.full((size, len(pairs)), np.inf),
+        "path_length": np.zeros((size, n_agents)),
+        "max_bank": np.zeros((size, n_agents)),
+        "reversals": np.zeros((size, n_agents), dtype=np.int64),
+        "last_sign": np.zeros((size, n_agents)),
+        "steps": np.zeros(size, dtype=np.int64),
+        "obstacle_ones": obstacle_ones,
+    }
+    final = {name: run[name].copy() for name in _OUTPUTS}
+    history = [state.position.copy()] if record else []
+
+    for step in range(max_steps):
+        alive: NDArray[np.bool_] = run["active"] & (step < run["n_steps"])[:, None]
+        running: NDArray[np.bool_] = np.any(alive, axis=1)
+        if (
+            not record
+            and step % _COMPACT_EVERY == 0
+            and running.size > 8
+            and np.count_nonzero(running) < _COMPACT_BELOW * running.size
+        ):
+            _store(final, run)
+            keep = np.flatnonzero(running)
+            run = {name: value[keep] for name, value in run.items()}
+            if tracks is not None:
+                tracks = tracks.select(keep)
+            alive = alive[keep]
+            running = running[keep]
+        if not running.any():
+            break
+        run["steps"] += running
+        state = FixedWingState(
+            run["position"], run["course"], run["bank"], run["roll_rate"], run["airspeed"]
+        )
+        goal = run["goal"]
+        velocity = state.velocity
+        obstacle_now = run["obstacle_start"] + run["obstacle_velocity"] * (step * dt)
+        obstacle_next = run["obstacle_start"] + run["obstacle_velocity"] * ((step + 1) * dt)
+        body_position = np.concatenate((state.position, obstacle_now), axis=1)
+        body_velocity = np.concatenate((velocity, run["obstacle_velocity"]), axis=1)
+        body_active = np.concatenate((run["active"], run["obstacle_ones"]), axis=1)
+        counted = body_active[:, others]
+        if tracks is not None:
+            tracks.update(step, body_position, body_velocity)
+            seen_position, seen_velocity = tracks.perceived(step, dt)
+            seen_position = seen_position[:, observer, others]
+            seen_velocity = seen_velocity[:, observer, others]
+            counted = counted & tracks.seen[:, observer, others]
+        else:
+            seen_position = body_position[:, others]
+            seen_velocity = body_velocity[:, others]
+        command, _ = guidance_step(
+            state.position[:, :, None, :],
+            velocity[:, :, None, :],
+            state.course[:, :, None],
+            state.airspeed[:, :, None],
+            goal[:, :, None, :],
+            run["start"][:, :, None, :],
+            seen_position,
+            seen_velocity,
+            run["radius"][:, others],
+            counted[:, :, None, :],
+            params,
+            GuidanceMemory(run["memory"][:, :, None]),
+            dt,
+            gravity=vehicle.gravity,
+        )
+        command = np.where(alive, command[..., 0], 0.0)
+        run["memory"] = np.where(alive, command, run["memory"])
+        moved = coordinated_turn_step(state, command, vehicle, dt)
+        new_state = _freeze(state, moved, alive)
+
+        # arrival within the step, at the goal-radius crossing
+        from_goal = state.position - goal
+        distance, _ = closest_point_on_segment(from_goal, new_state.position - goal)
+        arrived = alive & (distance <= run["goal_radius"])
+        entry = _entry_fraction(from_goal, new_state.position - state.position, run["goal_radius"])
+        run["time_to_goal"] = np.where(arrived, step * dt + entry * dt, run["time_to_goal"])
+        run["reached"] = run["reached"] | arrived
+
+        # separation within the step, while the agent of the pair is flying
+        new_bodies = np.concatenate((new_state.position, obstacle_next), axis=1)
+        relative_start = body_position[:, first] - body_position[:, second]
+        relative_end = new_bodies[:, first] - new_bodies[:, second]
+        gap, _ = closest_point_on_segment(relative_start, relative_end)
+        alive_bodies = np.concatenate((alive, run["obstacle_ones"]), axis=1)
+        pair_counted = alive[:, first] & alive_bodies[:, second]
+        run["separation"] = np.minimum(run["separation"], np.where(pair_counted, gap, np.inf))
+
+        # path and control
+        motion = new_state.position - state.position
+        run["path_length"] = run["path_length"] + np.where(
+            alive, np.hypot(motion[..., 0], motion[..., 1]), 0.0
+        )
+        run["max_bank"] = np.maximum(run["max_bank"], np.where(alive, np.abs(new_state.bank), 0.0))
+        sign = np.where(alive, np.sign(command) * (np.abs(command) > deadband), 0.0)
+        decided = sign != 0.0
+        last_sign = run["last_sign"]
+        run["reversals"] = run["reversals"] + (decided & (last_sign != 0.0) & (sign != last_sign))
+        run["last_sign"] = np.where(decided, sign, last_sign)
+
+        run["position"] = new_state.position
+        run["course"] = new_state.course
+        run["bank"] = new_state.bank
+        run["roll_rate"] = new_state.roll_rate
+        run["active"] = run["active"] & ~arrived
+        if record:
+            history.append(new_state.position.copy())
+    _store(final, run)
+
+    start = setup.start
+    line = setup.goal - start
+    line_length = np.maximum(np.hypot(line[..., 0], line[..., 1]), 1e-12)
+    along = np.sum((final["position"] - start) * line, axis=-1) / line_length
+    pair_radius = np.maximum(setup.radius[:, first], setup.radius[:, second])
+    return BatchFlight(
+        pair_min_separation=final["separation"],
+        pairs=pairs,
+        pair_radius=pair_radius,
+        reached=final["reached"],
+        time_to_goal=final["time_to_goal"],
+        path_length=final["path_length"],
+        extra_path_length=final["path_length"] - np.maximum(along, 0.0),
+        max_bank=final["max_bank"],
+        bank_reversals=final["reversals"],
+        steps=final["steps"],
+        position=np.stack(history, axis=1) if record else None,
+    )
+
+
+#: Per-run arrays that make the result.
+_OUTPUTS = (
+    "position",
+    "reached",
+    "time_to_goal",
+    "separation",
+    "path_length",
+    "max_bank",
+    "reversals",
+    "steps",
+)
+#: How often (in steps) the batch checks for finished runs, and below which fraction of
+#: runs still flying it drops the others.
+_COMPACT_EVERY = 50
+_COMPACT_BELOW = 0.75
+
+
+def _store(final: dict[str, NDArray[Any]], run: dict[str, NDArray[Any]]) -> None:
+    """Copy the current values of the runs in ``run`` into the full-batch ``final``."""
+    rows = run["row"]
+    for name in _OUTPUTS:
+        final[name][rows] = run[name]
+
+
+def unmitigated(params: GuidanceParams) -> GuidanceParams:
+    """The same law without repulsion (``method="none"``)."""
+    return replace(params, method="none")
