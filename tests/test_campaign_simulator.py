@@ -67,9 +67,14 @@ def with_rows(setup: BatchSetup, updates: dict[int, dict[str, float]], spec) -> 
     encounter = spec.encounter
     for row, values in updates.items():
         own, own_goal, intruder, velocity = pairwise_geometry(
-            values["own"], values["intruder"], math.radians(values["angle"]),
-            values["miss"], 1.0, 10.0, encounter.time_after_cpa,
-        )  # fmt: skip
+            values["own"],
+            values["intruder"],
+            math.radians(values["angle"]),
+            values["miss"],
+            1.0,
+            10.0,
+            encounter.time_after_cpa,
+        )
         start[row, 0], goal[row, 0], airspeed[row, 0] = own, own_goal, values["own"]
         course[row, 0] = math.atan2(own_goal[1] - own[1], own_goal[0] - own[0])
         flight = 10.0 + encounter.time_after_cpa

@@ -89,7 +89,9 @@ def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tup
             top_up()
 
 
-def _dask(spec: CampaignSpec, pending: list[int], address: str) -> Iterator[tuple[int, Columns]]:
+def _dask(
+    spec: CampaignSpec, pending: list[int], address: str, timeout: float
+) -> Iterator[tuple[int, Columns]]:
     try:
         distributed: Any = import_module("distributed")
     except ModuleNotFoundError:
@@ -97,7 +99,7 @@ def _dask(spec: CampaignSpec, pending: list[int], address: str) -> Iterator[tupl
             "--scheduler needs dask.distributed: pip install 'wingfield[dask]'"
         ) from None
     try:
-        client = distributed.Client(address, timeout=30)
+        client = distributed.Client(address, timeout=timeout)
     except OSError as error:
         raise ValueError(f"--scheduler {address}: cannot connect ({error})") from None
     try:
@@ -124,6 +126,7 @@ def run_campaign(
     scheduler: str | None = None,
     resume: bool = False,
     progress: ProgressCallback | None = None,
+    connect_timeout: float = 30.0,
 ) -> CampaignOutcome:
     """Fly a campaign (or what remains of it) and write its results and summary.
 
@@ -141,6 +144,8 @@ def run_campaign(
         flown.
     progress : callable, optional
         ``progress(done, total)`` in runs.
+    connect_timeout : float
+        How long to try to reach the Dask scheduler [s].
 
     Returns
     -------
@@ -156,7 +161,7 @@ def run_campaign(
     if progress is not None:
         progress(finished, spec.runs)
     if scheduler is not None:
-        results = _dask(spec, pending, scheduler)
+        results = _dask(spec, pending, scheduler, connect_timeout)
     else:
         count = workers or default_workers()
         count = min(count, max(1, len(pending)))

@@ -12,4 +12,4 @@ from __future__ import annotations
 __all__ = ["COMMAND_MODULES"]
 
 #: Modules (under ``wingfield.commands``) whose subcommands the CLI registers, in order.
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("campaign",)

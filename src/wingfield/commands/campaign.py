@@ -1,0 +1,133 @@
+"""``wingfield campaign`` and ``wingfield report``: Monte Carlo safety campaigns."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parser"]
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
+def _command_campaign(arguments: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from wingfield.campaign import run_campaign
+    from wingfield.io.campaign_file import load_campaign
+
+    spec = load_campaign(arguments.spec)
+    with tqdm(
+        total=spec.runs,
+        desc=spec.name,
+        unit="run",
+        disable=None if not arguments.json else True,
+        file=sys.stderr,
+        smoothing=0.1,
+    ) as bar:
+
+        def advance(done: int, total: int) -> None:
+            bar.update(done - bar.n)
+
+        outcome = run_campaign(
+            spec,
+            arguments.out,
+            workers=arguments.workers,
+            scheduler=arguments.scheduler,
+            resume=arguments.resume,
+            progress=advance,
+        )
+    summary = outcome.summary
+    if arguments.json:
+        json.dump(summary, sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(_summary_text(summary))
+        print(f"results in {Path(arguments.out) / 'runs'}/, summary in {outcome.out}/summary.json")
+    return 0
+
+
+def _interval(values: Any, digits: int = 4) -> str:
+    if values is None:
+        return "undefined"
+    return f"[{values[0]:.{digits}g}, {values[1]:.{digits}g}]"
+
+
+def _summary_text(summary: dict[str, Any]) -> str:
+    if not summary.get("completed"):
+        return f"{summary['name']}: no completed runs"
+    ratio = summary["risk_ratio"]
+    lines = [
+        f"{summary['name']}: {summary['completed']} of {summary['runs']} runs",
+        f"violations with avoidance: {summary['violations']} "
+        f"(rate {summary['violation_rate']:.4g}, 95% {_interval(summary['violation_rate_95'])})",
+        f"violations unmitigated:    {summary['unmitigated_violations']} "
+        f"(rate {summary['unmitigated_violation_rate']:.4g})",
+        "risk ratio: "
+        + ("undefined (no unmitigated violation)" if ratio is None else f"{ratio:.4g}")
+        + f", 95% {_interval(summary['risk_ratio_95'])}",
+    ]
+    for name, volume in summary["volumes"].items():
+        lines.append(
+            f"{name} ({volume['radius_m']:g} m): {volume['count']} with avoidance, "
+            f"{volume['unmitigated_count']} unmitigated"
+        )
+    return "\n".join(lines)
+
+
+def _command_report(arguments: argparse.Namespace) -> int:
+    from wingfield.io.campaign_report import write_report
+
+    path = write_report(Path(arguments.dir))
+    print(f"wrote {path}")
+    return 0
+
+
+def add_parser(commands: Any) -> None:
+    """Add the ``campaign`` and ``report`` subcommands."""
+    campaign = commands.add_parser(
+        "campaign",
+        help="fly a Monte Carlo safety campaign (each run with and without avoidance)",
+        description="Fly the encounters of a campaign spec (TOML), each with the guidance law "
+        "and unmitigated, into Parquet part files in DIR/runs/ and statistics in "
+        "DIR/summary.json.",
+    )
+    campaign.add_argument("spec", metavar="SPEC", help="campaign spec file (.toml)")
+    campaign.add_argument("--out", required=True, metavar="DIR", help="campaign folder")
+    campaign.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local worker processes (default: all cores)",
+    )
+    campaign.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="send the batches to this Dask scheduler instead (needs wingfield[dask])",
+    )
+    campaign.add_argument(
+        "--resume",
+        action="store_true",
+        help="finish the campaign in DIR: fly only the batches without a part file",
+    )
+    campaign.add_argument("--json", action="store_true", help="print the summary as JSON")
+    campaign.set_defaults(handler=_command_campaign)
+
+    report = commands.add_parser(
+        "report",
+        help="write a Markdown report with plots of a campaign",
+        description="Write DIR/report.md and its PNG plots from a campaign folder.",
+    )
+    report.add_argument("dir", metavar="DIR", help="campaign folder")
+    report.set_defaults(handler=_command_report)
