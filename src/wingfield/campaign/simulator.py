@@ -105,6 +105,28 @@ def _entry_fraction(offset: FloatArray, motion: FloatArray, radius: FloatArray) 
     return result
 
 
+def _closest_distance(start: FloatArray, end: FloatArray) -> FloatArray:
+    """:func:`~wingfield.sim.simulate.closest_point_on_segment`'s distance, term by term.
+
+    The same arithmetic in the same order on contiguous components (a sum over the two
+    components of a vector is their plain sum), only faster.
+    """
+    start_x = np.ascontiguousarray(start[..., 0])
+    start_y = np.ascontiguousarray(start[..., 1])
+    motion_x = end[..., 0] - start_x
+    motion_y = end[..., 1] - start_y
+    length_squared = motion_x * motion_x + motion_y * motion_y
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fraction = np.where(
+            length_squared > 0.0,
+            -(start_x * motion_x + start_y * motion_y) / length_squared,
+            0.0,
+        )
+    fraction = np.clip(fraction, 0.0, 1.0)
+    result: FloatArray = np.hypot(start_x + fraction * motion_x, start_y + fraction * motion_y)
+    return result
+
+
 def _freeze(old: FixedWingState, new: FixedWingState, moving: NDArray[np.bool_]) -> FixedWingState:
     return FixedWingState(
         np.where(moving[..., None], new.position, old.position),
@@ -266,19 +288,39 @@ def fly_batch(
         moved = coordinated_turn_step(state, command, vehicle, dt)
         new_state = _freeze(state, moved, alive)
 
-        # arrival within the step, at the goal-radius crossing
+        # arrival within the step, at the goal-radius crossing; only UAVs that start the
+        # step within reach of their goal radius can arrive (the exact test follows)
         from_goal = state.position - goal
-        distance, _ = closest_point_on_segment(from_goal, new_state.position - goal)
-        arrived = alive & (distance <= run["goal_radius"])
-        entry = _entry_fraction(from_goal, new_state.position - state.position, run["goal_radius"])
-        run["time_to_goal"] = np.where(arrived, step * dt + entry * dt, run["time_to_goal"])
-        run["reached"] = run["reached"] | arrived
+        near = alive & (
+            np.hypot(from_goal[..., 0], from_goal[..., 1])
+            <= run["goal_radius"] + _REACH * run["airspeed"] * dt
+        )
+        arrived = near
+        if near.any():
+            where = np.nonzero(near)
+            distance, _ = closest_point_on_segment(
+                from_goal[where], new_state.position[where] - goal[where]
+            )
+            arrived = np.zeros_like(near)
+            arrived[where] = distance <= run["goal_radius"][where]
+            if arrived.any():
+                where = np.nonzero(arrived)
+                entry = _entry_fraction(
+                    from_goal[where],
+                    new_state.position[where] - state.position[where],
+                    run["goal_radius"][where],
+                )
+                time_to_goal = run["time_to_goal"].copy()
+                time_to_goal[where] = step * dt + entry * dt
+                run["time_to_goal"] = time_to_goal
+                run["reached"] = run["reached"] | arrived
 
         # separation within the step, while the agent of the pair is flying
         new_bodies = np.concatenate((new_state.position, obstacle_next), axis=1)
-        relative_start = body_position[:, first] - body_position[:, second]
-        relative_end = new_bodies[:, first] - new_bodies[:, second]
-        gap, _ = closest_point_on_segment(relative_start, relative_end)
+        gap = _closest_distance(
+            body_position[:, first] - body_position[:, second],
+            new_bodies[:, first] - new_bodies[:, second],
+        )
         alive_bodies = np.concatenate((alive, run["obstacle_ones"]), axis=1)
         pair_counted = alive[:, first] & alive_bodies[:, second]
         run["separation"] = np.minimum(run["separation"], np.where(pair_counted, gap, np.inf))
@@ -335,6 +377,10 @@ _OUTPUTS = (
     "reversals",
     "steps",
 )
+#: A UAV can arrive within a step only if it starts it closer to its goal than the goal
+#: radius plus this many times the distance it flies in a step (the chord of a step is
+#: never longer than the distance flown).
+_REACH = 1.01
 #: How often (in steps) the batch checks for finished runs, and below which fraction of
 #: runs still flying it drops the others.
 _COMPACT_EVERY = 50
