@@ -188,3 +188,20 @@ def test_report_writes_markdown_and_plots(tmp_path: Path) -> None:
     # one table row per level of each swept fault
     assert "| position noise, 1-sigma per axis [m] |" in report
     assert "| latency [s] |" in report
+
+
+def test_a_multi_uav_campaign_and_its_report(tmp_path: Path) -> None:
+    spec = tmp_path / "multi.toml"
+    spec.write_text(
+        'name = "multi"\nruns = 2\nseed = 4\nbatch_size = 2\n[encounter]\nkind = "multi"\n'
+        "agents = 3\narea_m = 800.0\nmin_path_length_m = 500.0\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1", "--json"]) == 0
+    assert main(["report", str(out)]) == 0
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "min-separation.png" in report
+    assert "violation-rates.png" not in report  # no crossing angle in a multi-UAV campaign
+    assert "No fault was swept" in report
+    assert read_runs(out)["run_id"].tolist() == [0, 1]
