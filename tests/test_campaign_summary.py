@@ -28,7 +28,7 @@ def test_risk_ratio_is_the_ratio_of_the_paired_counts() -> None:
     assert result["risk_ratio"] == pytest.approx(avoid.sum() / plain.sum())
     low, high = result["risk_ratio_95"]
     assert low < result["risk_ratio"] < high
-    assert 0.12 < low and high < 0.28
+    assert low > 0.12 and high < 0.28
     assert paired_risk_ratio(avoid, plain, 1000, 5) == result  # seeded
 
 
