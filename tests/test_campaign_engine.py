@@ -174,6 +174,9 @@ def test_bad_command_lines_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert exit_info.value.code == 2
     assert main(["report", str(tmp_path / "nothing")]) == 2
     assert "no campaign results" in capsys.readouterr().err
+    both = ["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]
+    assert main(["campaign", "x.toml", "--out", str(tmp_path / "o"), *both]) == 2
+    assert "exclude each other" in capsys.readouterr().err
 
 
 def test_report_writes_markdown_and_plots(tmp_path: Path) -> None:

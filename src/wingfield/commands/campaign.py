@@ -27,6 +27,8 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
     from wingfield.campaign import run_campaign
     from wingfield.io.campaign_file import load_campaign
 
+    if arguments.workers is not None and arguments.scheduler is not None:
+        raise ValueError("--workers and --scheduler exclude each other: the cluster has its own")
     spec = load_campaign(arguments.spec)
     with tqdm(
         total=spec.runs,
@@ -109,7 +111,7 @@ def add_parser(commands: Any) -> None:
         "--workers",
         type=_workers,
         metavar="N",
-        help="local worker processes (default: all cores)",
+        help="local worker processes (default: all cores; 1: in this process)",
     )
     campaign.add_argument(
         "--scheduler",
