@@ -80,13 +80,18 @@ def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tup
                     return
                 running[pool.submit(run_batch, spec, index)] = index
 
-        top_up()
-        while running:
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in sorted(done, key=running.__getitem__):
-                index = running.pop(future)
-                yield index, future.result()
+        try:
             top_up()
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in sorted(done, key=running.__getitem__):
+                    index = running.pop(future)
+                    yield index, future.result()
+                top_up()
+        except BaseException:
+            # interrupted or failed: do not start the queued batches
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def _dask(
