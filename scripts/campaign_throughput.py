@@ -161,6 +161,7 @@ def main() -> None:
     model = FixedWingParams()
     setup = sample_batch(spec, np.arange(arguments.scalar_runs, dtype=np.int64))
     began = time.perf_counter()
+    began_cpu = time.process_time()
     scalar = []
     for row in range(arguments.scalar_runs):
         flights = []
@@ -181,14 +182,19 @@ def main() -> None:
             )
         scalar.append(flights)
     scalar_time = (time.perf_counter() - began) / arguments.scalar_runs
+    scalar_cpu = (time.process_time() - began_cpu) / arguments.scalar_runs
 
     timings = {}
+    engine_cpu = math.nan
     for workers in (1, arguments.workers):
         folder = Path(tempfile.mkdtemp(prefix="wingfield-throughput-"))
         try:
             began = time.perf_counter()
+            began_cpu = time.process_time()
             run_campaign(spec, folder, workers=workers)
             timings[workers] = (time.perf_counter() - began) / spec.runs
+            if workers == 1:  # flown in this process: its CPU time is the engine's
+                engine_cpu = (time.process_time() - began_cpu) / spec.runs
             rows = read_runs(folder)
         finally:
             shutil.rmtree(folder, ignore_errors=True)
@@ -205,6 +211,11 @@ def main() -> None:
             f"({spec.runs} runs, everything included): {scalar_time / per_run:.1f}x, "
             f"{1e6 * per_run / 60:.0f} min per million"
         )
+    print(
+        f"CPU time per encounter (less sensitive to other load): scalar loop "
+        f"{scalar_cpu * 1e3:.1f} ms, campaign in one process {engine_cpu * 1e3:.2f} ms: "
+        f"{scalar_cpu / engine_cpu:.1f}x"
+    )
     print(
         f"largest min-separation difference, loop vs engine: {deviation:.2e} m; "
         f"arrivals agree: {agree}"
