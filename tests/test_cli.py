@@ -485,9 +485,25 @@ def documented_commands() -> dict[str, set[str]]:
     return commands
 
 
+def parser_commands() -> set[str]:
+    """Every subcommand the ``wingfield`` parser knows."""
+    import argparse
+
+    from wingfield.cli import build_parser
+
+    actions = build_parser()._subparsers._group_actions  # type: ignore[union-attr]
+    return {
+        name
+        for action in actions
+        if isinstance(action, argparse._SubParsersAction)
+        for name in action.choices
+    }
+
+
 def test_readme_documents_the_subcommands() -> None:
     commands = documented_commands()
-    assert set(commands) == {"scenarios", "run", "field", "demo"}
+    assert set(commands) == parser_commands()
+    assert {"scenarios", "run", "field", "demo", "reproduce", "campaign"} <= set(commands)
     assert {"--method", "--set", "--out", "--json", "--format"} <= commands["run"]
 
 
