@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -38,16 +39,19 @@ Record = dict[str, Any]
 Job = tuple[str, str, int]
 
 #: ``(case, engine, size)`` of a full run. ``size`` is agents, obstacles for latency,
-#: encounters for encounters, rows of the probe.
+#: encounters for encounters, rows of the probe. ``kernel@1``: the compiled kernel on
+#: one thread (``NUMBA_NUM_THREADS=1``).
 FULL_JOBS: tuple[Job, ...] = (
     ("allpairs", "kernel", 1000),
     ("allpairs", "numpy", 1000),
     ("allpairs", "probe", 1000),
     ("allpairs", "kernel", 5000),
+    ("allpairs", "kernel@1", 5000),
     ("allpairs", "numpy", 5000),
     ("swarm", "kernel", 1000),
     ("swarm", "numpy+ckdtree", 1000),
     ("swarm", "kernel", 5000),
+    ("swarm", "kernel@1", 5000),
     ("swarm", "numpy+ckdtree", 5000),
     ("traffic", "kernel", 1000),
     ("latency", "kernel", 200),
@@ -85,8 +89,11 @@ def _peak_rss_mb() -> float:
 def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
     from wingfield.bench.cases import CASES
 
-    records = CASES[case](size, engine, quick)
+    threads = engine.endswith("@1")
+    records = CASES[case](size, engine.removesuffix("@1"), quick)
     for record in records:
+        if threads:
+            record["engine"] = "kernel-1-thread"
         record["peak_rss_mb"] = round(_peak_rss_mb(), 1)
         record["quick"] = quick
     return records
@@ -95,10 +102,15 @@ def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
 def run_job(job: Job, quick: bool) -> list[Record]:
     """Run one job in a fresh Python process and return its records."""
     case, engine, size = job
+    environment = dict(os.environ)
+    if engine.endswith("@1"):
+        environment["NUMBA_NUM_THREADS"] = "1"
     command = [sys.executable, "-m", "wingfield.bench.runner", "--child", case, engine, str(size)]
     if quick:
         command.append("--quick")
-    completed = subprocess.run(command, capture_output=True, text=True, check=False)
+    completed = subprocess.run(
+        command, capture_output=True, text=True, check=False, env=environment
+    )
     if completed.returncode != 0:
         message = completed.stderr.strip().splitlines()
         raise RuntimeError(
@@ -130,7 +142,7 @@ def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> R
 def add_ratios(records: list[Record]) -> list[Record]:
     """Add a ``ratios`` mapping to the kernel records that have something to compare to."""
     for record in records:
-        if record["engine"] != "kernel":
+        if record["engine"] not in ("kernel", "kernel-1-thread"):
             continue
         ratios: dict[str, float] = {}
         n_agents = record["n_agents"]
@@ -149,7 +161,9 @@ def add_ratios(records: list[Record]) -> list[Record]:
             if tree is not None:
                 ratios["vs_numpy_ckdtree"] = rate / tree["agent_steps_per_s"]
             ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
-            ratios["vs_rvo2_2_threads_4.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_high"]
+            if record["engine"] == "kernel":
+                ratios["vs_rvo2_2_threads_2.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_low"]
+                ratios["vs_rvo2_2_threads_4.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_high"]
         elif record["case"] in ("latency", "encounters"):
             numpy = _find(records, record["case"], "numpy", n_agents)
             if numpy is not None and record["case"] == "latency":

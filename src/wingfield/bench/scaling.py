@@ -77,7 +77,13 @@ def plot(result: dict[str, list[tuple[int, float]]], out: str | Path) -> Path:
     )
     axes.set_xlabel("agents N")
     axes.set_ylabel("time per step [ms]")
-    axes.set_title("Cost of one step against N (2-core x86-64 VM)")
+    from numba import get_num_threads
+
+    threads = get_num_threads()
+    axes.set_title(
+        f"Cost of one step against N (2-core x86-64 VM, {threads} thread"
+        f"{'s' if threads > 1 else ''})"
+    )
     axes.grid(True, which="both", alpha=0.3)
     axes.legend(fontsize=8)
     return save_figure(figure, out)
