@@ -13,13 +13,17 @@ from hypothesis import strategies as st
 from wingfield.fields import cauchy_force
 from wingfield.guidance import (
     GuidanceParams,
+    attractive_force,
     bank_command,
     course_command,
     filter_bank_command,
     guidance_commands,
+    guidance_step,
     initial_guidance_memory,
     repulsive_force,
     right_of_way_position,
+    track_force_direction,
+    turn_confidence,
 )
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
@@ -66,10 +70,28 @@ def _transformed(
 
 
 def test_bank_command_saturates_at_the_bank_limit() -> None:
-    params = GuidanceParams(max_bank=math.radians(30.0))
-    commands = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, params)
+    paper = GuidanceParams(max_bank=math.radians(30.0), jitter_suppression=False)
+    commands = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, paper)
     np.testing.assert_allclose(np.abs(commands), math.radians(30.0))
     assert commands[0] > 0 > commands[1]
+    # with jitter suppression the bank dead zone comes off the limit too
+    params = replace(paper, jitter_suppression=True)
+    suppressed = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, params)
+    np.testing.assert_allclose(np.abs(suppressed), math.radians(30.0) - params.bank_dead_zone)
+    assert suppressed[0] > 0 > suppressed[1]
+
+
+def _suppressed_law(error: np.ndarray, speed: float, params: GuidanceParams) -> np.ndarray:
+    """The law of the guidance module docstring, written out independently."""
+    shrunk = np.sign(error) * np.maximum(np.abs(error) - params.course_dead_zone, 0.0)
+    bank = np.clip(
+        np.arctan(speed * params.heading_gain * shrunk / 9.80665),
+        -params.max_bank,
+        params.max_bank,
+    )
+    bank = bank * np.clip((math.pi - np.abs(error)) / params.reversal_taper, 0.0, 1.0)
+    result: np.ndarray = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    return result
 
 
 def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn() -> None:
@@ -79,14 +101,151 @@ def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn() -
     assert raw[0] == pytest.approx(paper.max_bank) and raw[1] == pytest.approx(-paper.max_bank)
     tapered = bank_command([just_left, -just_left], 0.0, 15.0, DEFAULT)
     np.testing.assert_allclose(tapered, 0.0, atol=1e-8)
-    # the taper keeps the turn direction and ends exactly where it begins
+    # the same turn direction as the paper's law, the written-out law, and no jump anywhere
     errors = np.linspace(-math.pi, math.pi, 2001)
     suppressed = bank_command(errors, 0.0, 15.0, DEFAULT)
     plain = bank_command(errors, 0.0, 15.0, paper)
     assert np.all(np.sign(suppressed) * np.sign(plain) >= 0.0)
-    outside = np.abs(errors) <= math.pi - DEFAULT.reversal_taper
-    np.testing.assert_array_equal(suppressed[outside], plain[outside])
-    assert np.max(np.abs(np.diff(suppressed))) < 0.01  # no jump anywhere
+    assert np.all(np.abs(suppressed) <= np.abs(plain))
+    np.testing.assert_allclose(suppressed, _suppressed_law(errors, 15.0, DEFAULT), atol=1e-15)
+    assert np.max(np.abs(np.diff(suppressed))) < 0.01
+    # the command is zero within both dead zones and leaves them continuously
+    inside = np.abs(errors) <= DEFAULT.course_dead_zone
+    np.testing.assert_array_equal(suppressed[inside], 0.0)
+    assert np.count_nonzero(suppressed) > 0.9 * errors.size
+
+
+def test_turn_confidence_scales_the_turn_where_the_repulsion_cancels_the_attraction() -> None:
+    params = GuidanceParams(force_confidence=0.5)
+    pull = np.array([[1.0, 0.0], [1.0, 0.0], [0.4, 0.0], [0.0, 0.0]])
+    net = np.array([[1.0, 0.0], [0.1, 0.2], [0.0, 0.1], [0.0, 0.0]])
+    confidence = turn_confidence(net, pull, 0.0, params)
+    np.testing.assert_allclose(confidence, [1.0, math.hypot(0.1, 0.2) / 0.5, 0.5, 1.0])
+    # a steady direction is trusted whatever the size of the force, and partly steady partly
+    steady = turn_confidence(net, pull, 1.0, params)
+    np.testing.assert_array_equal(steady, 1.0)
+    halfway = 0.5 * (1.0 + params.steady_direction)
+    partly = turn_confidence(net, pull, halfway, params)
+    np.testing.assert_allclose(partly, np.maximum(confidence, 0.5))
+    never = turn_confidence(net, pull, 1.0, replace(params, steady_direction=1.0))
+    np.testing.assert_allclose(never, confidence)
+    off = turn_confidence(net, pull, 0.0, GuidanceParams(jitter_suppression=False))
+    none = turn_confidence(net, pull, 0.0, GuidanceParams(force_confidence=0.0))
+    np.testing.assert_array_equal(off, 1.0)
+    np.testing.assert_array_equal(none, 1.0)
+    # half the confidence halves the error the bank is computed from (below saturation)
+    error = math.radians(10.0)
+    half = bank_command(error, 0.0, 15.0, DEFAULT, confidence=0.5)
+    expected = _suppressed_law(
+        np.array(0.5 * error + 0.5 * DEFAULT.course_dead_zone), 15.0, DEFAULT
+    )
+    assert float(half) == pytest.approx(float(expected), rel=1e-12)
+    ignored = bank_command(
+        error, 0.0, 15.0, replace(DEFAULT, jitter_suppression=False), confidence=0.0
+    )
+    assert float(ignored) == pytest.approx(
+        math.atan(15.0 * DEFAULT.heading_gain * error / 9.80665)
+    )
+
+
+def test_track_force_direction_measures_how_steady_the_force_is() -> None:
+    params = GuidanceParams(direction_filter_time=0.5)
+    memory = initial_guidance_memory(3)
+    forces = np.array([[2.0, 0.0], [0.0, 3.0], [0.0, 0.0]])
+    first, memory = track_force_direction(forces, memory, params, 0.05)
+    np.testing.assert_allclose(first, [1.0, 1.0, 0.0])  # starts at the current direction
+    np.testing.assert_allclose(memory.force_east, [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(memory.force_north, [0.0, 1.0, 0.0])
+    flips = np.array([1.0, 1.0, 0.0])
+    for step in range(60):
+        sign = -1.0 if step % 2 == 0 else 1.0
+        turning = np.array([[2.0, 0.0], sign * np.array([0.0, 3.0]), [0.0, 0.0]])
+        steadiness, memory = track_force_direction(turning, memory, params, 0.05)
+        flips = steadiness
+    assert flips[0] == pytest.approx(1.0)
+    assert flips[1] < 0.1  # a force that flips every step has no steady direction
+    assert flips[2] == 0.0
+    assert np.isnan(memory.bank_command).all()  # the rest of the memory is left alone
+
+
+def test_guidance_step_turns_gently_where_a_swinging_weak_force_points_off_course() -> None:
+    # a UAV flying east toward its goal, a slower body ahead and a little to its left:
+    # the net force is short and points well off the course
+    position = np.array([[0.0, 0.0]])
+    velocity = np.array([[15.0, 0.0]])
+    goal = np.array([[2000.0, 0.0]])
+    body_position = np.array([[0.0, 0.0], [100.0, 5.0]])
+    body_velocity = np.array([[15.0, 0.0], [8.0, 0.0]])
+    radius = np.array([30.0, 10.0])
+    mask = np.array([[False, True]])
+    arguments = (
+        position,
+        velocity,
+        [0.0],
+        [15.0],
+        goal,
+        position,
+        body_position,
+        body_velocity,
+        radius,
+        mask,
+    )
+    force, course_cmd = guidance_commands(
+        position, velocity, goal, position, body_position, body_velocity, radius, mask, DEFAULT
+    )
+    pull = attractive_force(position, goal, position, DEFAULT)
+    confidence = turn_confidence(force, pull, 0.0, DEFAULT)
+    assert 0.0 < float(confidence[0]) < 1.0
+    # a history in which the force swung: its low-passed direction has averaged out
+    swinging = replace(initial_guidance_memory(1), force_east=[0.0], force_north=[0.0])
+    suppressed, memory = guidance_step(*arguments, DEFAULT, swinging, 0.05)
+    full, _ = guidance_step(*arguments, replace(DEFAULT, force_confidence=0.0), swinging, 0.05)
+    assert 0.0 < abs(float(suppressed[0])) < abs(float(full[0]))
+    assert np.sign(suppressed[0]) == np.sign(full[0]) == np.sign(course_cmd[0])
+    assert float(memory.force_north[0]) < 0.0 < float(memory.force_east[0])
+    # the first step (or a steady force) is trusted: the turn is not weakened
+    fresh, _ = guidance_step(*arguments, DEFAULT, initial_guidance_memory(1), 0.05)
+    assert float(fresh[0]) == pytest.approx(float(full[0]), rel=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-10.0, 10.0),
+    st.floats(-math.pi, math.pi),
+    st.floats(5.0, 40.0),
+    st.floats(0.0, 1.0),
+)
+def test_without_jitter_suppression_the_bank_command_is_the_paper_law(
+    course_cmd: float, course: float, speed: float, confidence: float
+) -> None:
+    paper = GuidanceParams(jitter_suppression=False)
+    error = math.remainder(course_cmd - course, 2.0 * math.pi)
+    expected = max(-paper.max_bank, min(paper.max_bank, math.atan(speed * 0.8 * error / 9.80665)))
+    command = bank_command(course_cmd, course, speed, paper, confidence=confidence)
+    assert float(command) == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"course_dead_zone": -0.1},
+        {"course_dead_zone": 2.0},
+        {"force_confidence": -1.0},
+        {"bank_dead_zone": -0.01},
+        {"bank_dead_zone": 0.7},
+        {"max_bank": math.radians(1.0)},
+        {"direction_filter_time": 0.0},
+        {"steady_direction": 1.5},
+    ],
+)
+def test_jitter_suppression_parameters_are_validated(overrides: dict[str, float]) -> None:
+    with pytest.raises(ValueError):
+        GuidanceParams(**overrides)
+
+
+def test_a_tiny_bank_limit_is_fine_without_jitter_suppression() -> None:
+    params = GuidanceParams(max_bank=math.radians(1.0), jitter_suppression=False)
+    assert params.max_bank == pytest.approx(math.radians(1.0))
 
 
 def test_bank_command_filter_is_the_exact_first_order_lag_of_a_held_command() -> None:
@@ -108,7 +267,11 @@ def test_bank_command_filter_is_the_exact_first_order_lag_of_a_held_command() ->
 def test_bank_command_follows_the_heading_law_below_saturation() -> None:
     error = math.radians(5.0)
     expected = math.atan(15.0 * DEFAULT.heading_gain * error / 9.80665)
-    assert float(bank_command(error, 0.0, 15.0, DEFAULT)) == pytest.approx(expected)
+    paper = GuidanceParams(jitter_suppression=False)
+    assert float(bank_command(error, 0.0, 15.0, paper)) == pytest.approx(expected)
+    shrunk = math.atan(15.0 * DEFAULT.heading_gain * (error - DEFAULT.course_dead_zone) / 9.80665)
+    suppressed = float(bank_command(error, 0.0, 15.0, DEFAULT))
+    assert suppressed == pytest.approx(shrunk - DEFAULT.bank_dead_zone)
 
 
 def test_bank_command_wraps_the_course_error() -> None:

@@ -7,20 +7,20 @@ import pytest
 
 from wingfield.guidance import GuidanceParams
 from wingfield.io import builtin_scenario_names, load_scenario
-from wingfield.metrics import scenario_metrics
+from wingfield.metrics import ScenarioMetrics, scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
-# Regression anchors, measured with the defaults of wingfield 0.1 (dt = 0.05 s):
+# Regression anchors, measured with the defaults (dt = 0.05 s):
 # (scenario, smallest separation over the pair's protected radius, time to goal per agent [s]).
 # Tolerances: 0.02 on the ratio and 0.5 s on arrival times.
 GOLDEN = [
-    ("buildings-and-intruder", 3.954, [75.1]),
-    ("dense-traffic", 2.088, [118.7, 112.5, 100.3]),
-    ("four-uav-crossing", 4.001, [74.9, 74.9, 74.9, 74.9]),
-    ("head-on", 3.069, [66.35]),
-    ("head-on-intruder", 2.266, [67.05]),
-    ("head-on-uavs", 3.090, [65.4, 65.4]),
-    ("narrow-gap", 2.138, [64.6]),
+    ("buildings-and-intruder", 3.831, [75.45]),
+    ("dense-traffic", 2.444, [118.7, 112.55, 99.4]),
+    ("four-uav-crossing", 3.671, [75.45, 75.45, 75.45, 75.45]),
+    ("head-on", 2.750, [66.85]),
+    ("head-on-intruder", 1.778, [67.4]),
+    ("head-on-uavs", 2.638, [65.75, 65.75]),
+    ("narrow-gap", 2.193, [64.6]),
 ]
 PAPER_SCENARIOS = ("head-on", "narrow-gap", "four-uav-crossing", "buildings-and-intruder")
 
@@ -40,6 +40,30 @@ def test_built_in_scenario_keeps_the_promise_and_matches_golden_results(
     assert metrics.min_separation_ratio == pytest.approx(ratio, abs=0.02)
     times = [agent.time_to_goal for agent in metrics.agents]
     assert times == pytest.approx(arrivals, abs=0.5)
+
+
+def _fleet_reversals_per_minute(metrics: ScenarioMetrics) -> float:
+    """Total bank reversals over total flight minutes of a run where every agent arrives."""
+    reversals = 0.0
+    minutes = 0.0
+    for agent in metrics.agents:
+        assert agent.time_to_goal is not None
+        reversals += agent.bank_reversals_per_min * agent.time_to_goal / 60.0
+        minutes += agent.time_to_goal / 60.0
+    return reversals / minutes
+
+
+def test_jitter_suppression_cuts_dense_traffic_reversals_five_fold_and_keeps_the_promise() -> None:
+    paper = scenario_metrics(
+        simulate(load_scenario("dense-traffic", ["guidance.jitter_suppression=false"]))
+    )
+    suppressed = scenario_metrics(simulate(load_scenario("dense-traffic")))
+    assert paper.all_reached and suppressed.all_reached
+    assert suppressed.violations <= paper.violations == 0
+    assert _fleet_reversals_per_minute(suppressed) * 5.0 <= _fleet_reversals_per_minute(paper)
+    for on, off in zip(suppressed.agents, paper.agents, strict=True):
+        assert on.time_to_goal is not None and off.time_to_goal is not None
+        assert on.time_to_goal <= 1.03 * off.time_to_goal
 
 
 @pytest.mark.parametrize("name", PAPER_SCENARIOS)
@@ -188,9 +212,11 @@ def test_halving_dt_converges_on_a_scenario(name: str) -> None:
     at_30_s = {dt: run.position[round(30.0 / dt), 0] for dt, run in runs.items()}
     coarse = float(np.max(np.abs(at_30_s[0.1] - at_30_s[0.025])))
     fine = float(np.max(np.abs(at_30_s[0.05] - at_30_s[0.025])))
-    assert fine < 0.1  # metres, after 30 s and 450 m of flight
-    assert fine < coarse
+    # metres, after 30 s and 450 m of flight; the dead zones and the confidence scaling of
+    # jitter suppression make the command turn faster than the paper's law (0.025 m here)
+    assert fine < 0.15
+    assert fine < 0.5 * coarse  # first order: the gap to dt = 0.025 s thirds when dt halves
     separations = {dt: scenario_metrics(run).min_separation for dt, run in runs.items()}
-    assert separations[0.05] == pytest.approx(separations[0.025], abs=0.05)
+    assert separations[0.05] == pytest.approx(separations[0.025], abs=0.08)
     arrivals = {dt: float(run.time_to_goal[0]) for dt, run in runs.items()}
     assert arrivals[0.05] == pytest.approx(arrivals[0.025], abs=0.1)

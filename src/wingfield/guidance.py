@@ -22,23 +22,41 @@ left. Two UAVs that both run the law make the same choice, and so turn apart. Ou
 the band the field is the paper's.
 
 Jitter suppression (``jitter_suppression``, on by default; the paper's stated limit). In
-dense traffic the raw law chatters between the two bank limits, step after step, for two
-reasons that the measurements of ``docs/reproduction.md`` separate:
+dense traffic the raw law chatters between the bank limits, step after step, and weaves in
+small S-turns. Three causes, and one stage for each, all applied per UAV to quantities of
+the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attraction
+``F_att`` at the UAV):
 
-* when the net force points behind the UAV, the heading error sits near half a turn, where
-  ``wrap`` jumps from ``+pi`` to ``-pi``: the command flips between full left and full right
-  bank (a sliding mode that a finer time step only makes faster);
-* close to small, moving bodies the field turns quickly with position, and the command
-  follows it from one step to the next.
+* the net force points behind the UAV, where ``wrap`` jumps from ``+pi`` to ``-pi`` and the
+  command flips between full left and full right bank (a sliding mode that a finer time
+  step only makes faster). The bank is multiplied by the taper
+  ``clip((pi - |e|) / reversal_taper, 0, 1)``, so that it is continuous there, and zero at
+  exactly half a turn (the same turn direction as before elsewhere);
+* the repulsion cancels the attraction (a UAV trailing a slower body, a saddle of the
+  field): ``F`` is short and its direction swings from one step to the next. The heading
+  error is multiplied by the confidence
+  ``s = max(min(1, |F| / (force_confidence |F_att|)), clip((m - m_0) / (1 - m_0), 0, 1))``
+  (the first term 1 where the attraction is zero), so that a weak net force commands a
+  weak turn, unless its direction is steady: ``m`` is the length of the unit vector along
+  ``F`` low-passed with time constant ``direction_filter_time`` (two floats of memory per
+  UAV), ``m_0 = steady_direction``. A body closing in head-on also cancels the attraction,
+  but turns ``F`` steadily, and that turn is never weakened;
+* small, slow swings of the course command (distant bodies, a field that is discontinuous
+  where a relative velocity passes through zero): the error first loses a dead zone,
+  ``e_d = sign(e) max(|e| - course_dead_zone, 0)``, and the bank a second one at the end.
 
-Two stages remove it. The bank command is tapered to zero over the last
-``reversal_taper`` radians before half a turn, so that it is continuous where the wrap is
-not (the same turn direction as before away from that region; a UAV exactly facing away
-keeps its wings level until the error leaves the region, which it does because straight
-flight there is unstable). Then the command passes through a first-order lag of time
-constant ``command_filter_time``, discretised exactly for a command held over each step.
-The lag is the only state of the guidance law: a :class:`GuidanceMemory` that the
-simulator carries from step to step (:func:`guidance_step`).
+So the bank command is
+
+    phi_0 = clip(atan(V k_psi s e_d / g), -max_bank, max_bank) clip((pi - |e|) / w, 0, 1)
+    phi   = sign(phi_0) max(|phi_0| - bank_dead_zone, 0)
+
+Every nonlinearity is continuous in the current error and force, and each only lowers the
+loop gain, so none of them starts a limit cycle. The largest bank commanded is
+``max_bank - bank_dead_zone``. An optional first-order lag of time constant
+``command_filter_time`` (off by default: its phase lag makes a UAV weave) can follow. The
+low-passed force direction and the lag are the only state of the guidance law, a
+:class:`GuidanceMemory` (three floats per UAV) that the simulator carries from step to
+step (:func:`guidance_step`).
 
 Everything here is a pure function of arrays: agents along axis ``-2`` of positions
 ``(..., N, 2)``, bodies along the axis before the vector of ``(..., N, K, 2)`` pair arrays.
@@ -47,7 +65,7 @@ Everything here is a pure function of arrays: agents along axis ``-2`` of positi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -86,6 +104,8 @@ __all__ = [
     "initial_guidance_memory",
     "repulsive_force",
     "right_of_way_position",
+    "track_force_direction",
+    "turn_confidence",
 ]
 
 #: Standard gravity [m/s^2].
@@ -135,12 +155,24 @@ class GuidanceParams:
     k_path : float
         ``k_path`` of the straight-line vector field [1/m].
     jitter_suppression : bool
-        Taper the bank command near a half-turn heading error and pass it through a
-        first-order lag (see the module docstring); off gives the paper's law exactly.
+        Suppress chatter and weaving of the bank command (see the module docstring); off
+        gives the paper's law exactly.
     reversal_taper : float
-        [rad] Width of the taper before a half-turn heading error.
+        [rad] Width ``w`` of the taper before a half-turn heading error (0: none).
+    course_dead_zone : float
+        [rad] Dead zone taken off the heading error before the heading-to-bank law.
+    force_confidence : float
+        The net force, as a fraction of the attraction, below which the heading error is
+        scaled down in proportion (0: no scaling).
+    direction_filter_time : float
+        [s] Time constant of the low-pass on the direction of the net force.
+    steady_direction : float
+        Steadiness (length of that low-passed unit vector) from which the heading error
+        is never scaled down; 1: always scaled by the force alone.
+    bank_dead_zone : float
+        [rad] Dead zone taken off the bank command at the end.
     command_filter_time : float
-        [s] Time constant of the lag on the bank command.
+        [s] Time constant of the optional lag on the bank command (0: none).
     reference_radius : float
         [m] The repulsion of a body whose ``b`` exceeds this is multiplied by
         ``b / reference_radius``, so that its peak on the minor axis is never weaker than
@@ -168,8 +200,13 @@ class GuidanceParams:
     k_path: float = DEFAULT_K_PATH
     reference_radius: float = 30.0
     jitter_suppression: bool = True
-    reversal_taper: float = 1.5
-    command_filter_time: float = 0.3
+    reversal_taper: float = 0.6
+    course_dead_zone: float = math.radians(2.5)
+    force_confidence: float = 0.7
+    direction_filter_time: float = 0.5
+    steady_direction: float = 0.99
+    bank_dead_zone: float = math.radians(2.0)
+    command_filter_time: float = 0.0
 
     def __post_init__(self) -> None:
         require_choice("method", self.method, METHODS)
@@ -177,7 +214,13 @@ class GuidanceParams:
         require_choice("attraction", self.attraction, ATTRACTIONS)
         for name in ("k_att", "max_attraction", "gamma", "heading_gain", "khatib_gain"):
             require_positive(name, getattr(self, name))
-        for name in ("k_rep0", "tie_break_band", "reference_radius", "command_filter_time"):
+        for name in (
+            "k_rep0",
+            "tie_break_band",
+            "reference_radius",
+            "command_filter_time",
+            "force_confidence",
+        ):
             require_non_negative(name, getattr(self, name))
         if self.khatib_influence <= 1.0 or not math.isfinite(self.khatib_influence):
             raise ValueError(
@@ -190,9 +233,22 @@ class GuidanceParams:
                 f"course_at_infinity must lie in (0, pi/2] rad, got {self.course_at_infinity!r}"
             )
         require_positive("k_path", self.k_path)
+        require_positive("direction_filter_time", self.direction_filter_time)
+        if not 0.0 <= self.steady_direction <= 1.0:
+            raise ValueError(f"steady_direction must lie in [0, 1], got {self.steady_direction!r}")
         if not 0.0 <= self.reversal_taper <= math.pi:
             raise ValueError(
                 f"reversal_taper must lie in [0, pi] rad, got {self.reversal_taper!r}"
+            )
+        if not 0.0 <= self.course_dead_zone < 0.5 * math.pi:
+            raise ValueError(
+                f"course_dead_zone must lie in [0, pi/2) rad, got {self.course_dead_zone!r}"
+            )
+        require_non_negative("bank_dead_zone", self.bank_dead_zone)
+        if self.jitter_suppression and self.bank_dead_zone >= self.max_bank:
+            raise ValueError(
+                f"bank_dead_zone must lie below max_bank ({self.max_bank!r} rad) with "
+                f"jitter_suppression, got {self.bank_dead_zone!r}"
             )
 
 
@@ -205,9 +261,29 @@ class GuidanceMemory:
     bank_command : ndarray, shape (..., N)
         The last bank command each UAV was given [rad]; NaN before the first (the lag then
         starts at the first raw command, so a run does not begin with a transient).
+    force_east, force_north : ndarray, shape (..., N)
+        The low-passed unit vector along each UAV's net force (see
+        :func:`track_force_direction`); NaN before the first step.
     """
 
     bank_command: FloatArray
+    force_east: FloatArray
+    force_north: FloatArray
+
+    def select(self, index: np.ndarray) -> GuidanceMemory:
+        """The memory of some UAVs (an index into the last axis)."""
+        return type(self)(
+            *(np.asarray(getattr(self, item.name))[..., index] for item in fields(self))
+        )
+
+    def replaced(self, index: np.ndarray, other: GuidanceMemory) -> GuidanceMemory:
+        """A copy with the UAVs at ``index`` (last axis) holding ``other``'s memory."""
+        values = []
+        for item in fields(self):
+            value = np.array(getattr(self, item.name), dtype=np.float64)
+            value[..., index] = getattr(other, item.name)
+            values.append(value)
+        return type(self)(*values)
 
 
 def initial_guidance_memory(shape: int | tuple[int, ...]) -> GuidanceMemory:
@@ -222,7 +298,7 @@ def initial_guidance_memory(shape: int | tuple[int, ...]) -> GuidanceMemory:
     -------
     GuidanceMemory
     """
-    return GuidanceMemory(np.full(shape, np.nan))
+    return GuidanceMemory(np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan))
 
 
 def right_of_way_position(
@@ -382,12 +458,125 @@ def course_command(force: ArrayLike, course: ArrayLike) -> FloatArray:
     return np.where(norm(net) > 0.0, along, np.asarray(course, dtype=np.float64))
 
 
+def track_force_direction(
+    force: ArrayLike, memory: GuidanceMemory, params: GuidanceParams, dt: float
+) -> tuple[FloatArray, GuidanceMemory]:
+    """How steady the direction of the net force has been: a low-pass of its unit vector.
+
+    Parameters
+    ----------
+    force : array_like, shape (..., N, 2)
+        This step's net force on each UAV.
+    memory : GuidanceMemory
+        Last step's low-passed unit vector (NaN: none yet, it starts at this one).
+    params : GuidanceParams
+        ``direction_filter_time`` is the time constant of the low-pass.
+    dt : float
+        [s] The step.
+
+    Returns
+    -------
+    steadiness : ndarray, shape (..., N)
+        The length of the low-passed unit vector, in [0, 1]: 1 for a force that keeps its
+        direction, less for one that swings (0 where the force is zero throughout).
+    memory : GuidanceMemory
+        Holding the new low-passed vector.
+
+    Examples
+    --------
+    A force that flips back and forth has no steady direction:
+
+    >>> p = GuidanceParams(direction_filter_time=0.5)
+    >>> memory = initial_guidance_memory(1)
+    >>> for sign in (1.0, -1.0) * 20:
+    ...     steadiness, memory = track_force_direction([[sign, 0.0]], memory, p, 0.05)
+    >>> round(float(steadiness[0]), 2)
+    0.03
+    """
+    net = as_vectors(force, "force")
+    size = norm(net)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = np.where(size[..., None] > 0.0, net / size[..., None], 0.0)
+    weight = -math.expm1(-dt / params.direction_filter_time)
+    previous_east = np.broadcast_to(memory.force_east, size.shape)
+    previous_north = np.broadcast_to(memory.force_north, size.shape)
+    east = np.where(
+        np.isnan(previous_east),
+        unit[..., 0],
+        previous_east + weight * (unit[..., 0] - previous_east),
+    )
+    north = np.where(
+        np.isnan(previous_north),
+        unit[..., 1],
+        previous_north + weight * (unit[..., 1] - previous_north),
+    )
+    steadiness: FloatArray = np.minimum(np.hypot(east, north), 1.0)
+    return steadiness, replace(memory, force_east=east, force_north=north)
+
+
+def turn_confidence(
+    force: ArrayLike,
+    attraction: ArrayLike,
+    steadiness: ArrayLike,
+    params: GuidanceParams,
+) -> FloatArray:
+    """How far to trust the direction of the net force: the factor on the heading error.
+
+    Parameters
+    ----------
+    force : array_like, shape (..., 2)
+        Net force on each UAV.
+    attraction : array_like, shape (..., 2)
+        The attraction part of it.
+    steadiness : array_like, shape (...)
+        From :func:`track_force_direction`.
+    params : GuidanceParams
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``max(min(1, |F| / (force_confidence |F_att|)),
+        clip((steadiness - steady_direction) / (1 - steady_direction), 0, 1))``: 1 where
+        the net force is at least ``force_confidence`` times the attraction, where the
+        attraction is zero, where the force has kept its direction (a body closing in
+        turns it steadily: that turn is never weakened), without ``jitter_suppression``
+        and with ``force_confidence = 0``; less where the repulsion cancels the attraction
+        and the direction swings.
+
+    Examples
+    --------
+    >>> p = GuidanceParams(force_confidence=0.7)
+    >>> float(turn_confidence([0.35, 0.0], [1.0, 0.0], 0.5, p))
+    0.5
+    >>> float(turn_confidence([0.35, 0.0], [1.0, 0.0], 1.0, p))
+    1.0
+    """
+    net = norm(as_vectors(force, "force"))
+    pull = norm(as_vectors(attraction, "attraction"))
+    steady = np.asarray(steadiness, dtype=np.float64)
+    shape = np.broadcast_shapes(net.shape, pull.shape, steady.shape)
+    if not params.jitter_suppression or params.force_confidence == 0.0:
+        return np.ones(shape)
+    reference = params.force_confidence * pull
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(reference > 0.0, net / reference, 1.0)
+    if params.steady_direction < 1.0:
+        trusted = np.clip(
+            (steady - params.steady_direction) / (1.0 - params.steady_direction), 0.0, 1.0
+        )
+    else:
+        trusted = np.zeros(shape)
+    result: FloatArray = np.broadcast_to(np.maximum(np.minimum(1.0, ratio), trusted), shape)
+    return np.array(result)
+
+
 def bank_command(
     course_cmd: ArrayLike,
     course: ArrayLike,
     airspeed: ArrayLike,
     params: GuidanceParams,
     *,
+    confidence: ArrayLike = 1.0,
     gravity: float = GRAVITY,
 ) -> FloatArray:
     """Heading to bank: ``atan(V k_psi wrap(psi_cmd - psi) / g)``, saturated at ``max_bank``.
@@ -399,6 +588,9 @@ def bank_command(
     airspeed : array_like, shape (...)
         [m/s]
     params : GuidanceParams
+    confidence : array_like, shape (...)
+        Factor on the heading error with ``jitter_suppression`` (see
+        :func:`turn_confidence`); ignored without.
     gravity : float
         [m/s^2]
 
@@ -406,29 +598,47 @@ def bank_command(
     -------
     ndarray, shape (...)
         Bank command [rad]; positive turns counter-clockwise. With ``jitter_suppression``
-        it is tapered linearly to zero over the last ``reversal_taper`` radians of heading
-        error before half a turn (the lag of :func:`filter_bank_command` comes after).
+        it is the law of the module docstring: the error loses ``course_dead_zone`` and is
+        multiplied by ``confidence``, the bank is tapered to zero over the last
+        ``reversal_taper`` radians of heading error before half a turn and loses
+        ``bank_dead_zone`` (the optional lag of :func:`filter_bank_command` comes after).
 
     Examples
     --------
     Without jitter suppression, a course error of exactly half a turn is resolved as a
-    right turn; with it, the command is continuous there, and zero:
+    right turn; with it, the command is continuous there, and zero; and so it is for a
+    course error within the dead zone:
 
     >>> paper = GuidanceParams(jitter_suppression=False)
     >>> float(bank_command(np.pi, 0.0, 15.0, paper)) == -paper.max_bank
     True
     >>> float(bank_command(np.pi, 0.0, 15.0, GuidanceParams()))
     0.0
+    >>> float(bank_command(np.radians(3.0), 0.0, 15.0, GuidanceParams()))
+    0.0
     """
     error = wrap_angle(
         np.asarray(course_cmd, dtype=np.float64) - np.asarray(course, dtype=np.float64)
     )
-    bank = np.arctan(
-        np.asarray(airspeed, dtype=np.float64) * params.heading_gain * error / gravity
+    speed = np.asarray(airspeed, dtype=np.float64)
+    if not params.jitter_suppression:
+        bank = np.arctan(speed * params.heading_gain * error / gravity)
+        paper: FloatArray = np.clip(bank, -params.max_bank, params.max_bank)
+        return paper
+    size = np.abs(error)
+    effective = (
+        np.sign(error)
+        * np.maximum(size - params.course_dead_zone, 0.0)
+        * np.asarray(confidence, dtype=np.float64)
     )
-    result: FloatArray = np.clip(bank, -params.max_bank, params.max_bank)
-    if params.jitter_suppression and params.reversal_taper > 0.0:
-        result = result * np.clip((np.pi - np.abs(error)) / params.reversal_taper, 0.0, 1.0)
+    bank = np.clip(
+        np.arctan(speed * params.heading_gain * effective / gravity),
+        -params.max_bank,
+        params.max_bank,
+    )
+    if params.reversal_taper > 0.0:
+        bank = bank * np.clip((np.pi - size) / params.reversal_taper, 0.0, 1.0)
+    result: FloatArray = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
     return result
 
 
@@ -455,7 +665,7 @@ def filter_bank_command(
         ``c_prev + (1 - exp(-dt / tau)) (bank_cmd - c_prev)`` [rad]: the lag's output for
         a command held over the step.
     memory : GuidanceMemory
-        Holding ``command``.
+        Holding ``command`` (the rest as given).
 
     Examples
     --------
@@ -472,7 +682,7 @@ def filter_bank_command(
     else:
         weight = -math.expm1(-dt / params.command_filter_time)
         command = np.where(np.isnan(previous), raw, previous + weight * (raw - previous))
-    return command, GuidanceMemory(command)
+    return command, replace(memory, bank_command=command)
 
 
 def guidance_commands(
@@ -543,8 +753,8 @@ def guidance_step(
 ) -> tuple[FloatArray, GuidanceMemory]:
     """One guidance call of the simulator: the bank commands and the next memory.
 
-    :func:`guidance_commands`, then :func:`bank_command`, then
-    :func:`filter_bank_command`.
+    :func:`guidance_commands`, then :func:`track_force_direction`, :func:`turn_confidence`
+    and :func:`bank_command`, then :func:`filter_bank_command`.
 
     Parameters
     ----------
@@ -568,7 +778,7 @@ def guidance_step(
         [rad]
     memory : GuidanceMemory
     """
-    _, course_cmd = guidance_commands(
+    force, course_cmd = guidance_commands(
         position,
         velocity,
         goal,
@@ -579,5 +789,11 @@ def guidance_step(
         body_mask,
         params,
     )
-    raw = bank_command(course_cmd, course, airspeed, params, gravity=gravity)
+    steadiness, memory = track_force_direction(force, memory, params, dt)
+    confidence = turn_confidence(
+        force, attractive_force(position, goal, path_start, params), steadiness, params
+    )
+    raw = bank_command(
+        course_cmd, course, airspeed, params, confidence=confidence, gravity=gravity
+    )
     return filter_bank_command(raw, memory, params, dt)

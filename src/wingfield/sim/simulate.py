@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from wingfield.fields._vectors import FloatArray
-from wingfield.guidance import GuidanceMemory, GuidanceParams, guidance_step
+from wingfield.guidance import GuidanceParams, guidance_step, initial_guidance_memory
 from wingfield.models.fixed_wing import (
     FixedWingParams,
     FixedWingState,
@@ -146,7 +146,7 @@ def simulate(
     reached = np.zeros(n_agents, dtype=bool)
     time_to_goal = np.full(n_agents, np.nan)
     active = np.ones(n_agents, dtype=bool)
-    last_command = np.full(n_agents, np.nan)  # the guidance memory of every agent
+    memory = initial_guidance_memory(n_agents)  # what the guidance of every agent remembers
 
     def record(index: int, current: FixedWingState) -> None:
         position[index] = current.position
@@ -169,7 +169,7 @@ def simulate(
             flying = members[active[members]]
             if flying.size == 0:
                 continue
-            command[flying], _ = guidance_step(
+            command[flying], remembered = guidance_step(
                 state.position[flying],
                 velocity[flying],
                 state.course[flying],
@@ -181,11 +181,11 @@ def simulate(
                 body_radius,
                 counted[flying],
                 params,
-                GuidanceMemory(last_command[flying]),
+                memory.select(flying),
                 dt,
                 gravity=vehicle.gravity,
             )
-        last_command = np.where(active, command, last_command)
+            memory = memory.replaced(flying, remembered)
         commands[step] = command
         moved = coordinated_turn_step(state, command, vehicle, dt)
         new_state = _freeze(state, moved, active)
