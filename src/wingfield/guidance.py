@@ -25,7 +25,7 @@ Jitter suppression (``jitter_suppression``, on by default; the paper's stated li
 dense traffic the raw law chatters between the bank limits, step after step, and weaves in
 small S-turns. Three causes, and one stage for each, all applied per UAV to quantities of
 the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attraction
-``F_att`` at the UAV):
+``F_att`` at the UAV) and to one low-passed quantity:
 
 * the net force points behind the UAV, where ``wrap`` jumps from ``+pi`` to ``-pi`` and the
   command flips between full left and full right bank (a sliding mode that a finer time
@@ -45,13 +45,14 @@ the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attra
   where a relative velocity passes through zero): the error first loses a dead zone,
   ``e_d = sign(e) max(|e| - course_dead_zone, 0)``, and the bank a second one at the end.
 
-So the bank command is
+So the bank command is (``w = reversal_taper``)
 
     phi_0 = clip(atan(V k_psi s e_d / g), -max_bank, max_bank) clip((pi - |e|) / w, 0, 1)
     phi   = sign(phi_0) max(|phi_0| - bank_dead_zone, 0)
 
-Every nonlinearity is continuous in the current error and force, and each only lowers the
-loop gain, so none of them starts a limit cycle. The largest bank commanded is
+Every stage is continuous in the error and the force and only lowers the loop gain (none
+is a switch with memory, such as a hysteresis on the turn direction, which made UAVs loop),
+so none adds a discontinuity for the loop to chatter on. The largest bank commanded is
 ``max_bank - bank_dead_zone``. An optional first-order lag of time constant
 ``command_filter_time`` (off by default: its phase lag makes a UAV weave) can follow. The
 low-passed force direction and the lag are the only state of the guidance law, a
