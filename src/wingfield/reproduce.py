@@ -53,8 +53,11 @@ PAPER_SCENARIOS = ("head-on", "narrow-gap", "four-uav-crossing", "buildings-and-
 HEAD_ON_SCENARIOS = ("head-on", "head-on-uavs", "head-on-intruder")
 JITTER_SCENARIO = "dense-traffic"
 GAMMAS: tuple[tuple[str, float], ...] = (("0.34", DEFAULT_GAMMA), ("1/3", 1.0 / 3.0), ("1", 1.0))
-KHATIB_GAINS = (1.0, 3.0, 10.0, 30.0)
-KHATIB_INFLUENCES = (2.0, 3.0, 5.0)
+KHATIB_GAINS = (1.0, 3.0, 10.0)
+KHATIB_INFLUENCES = (2.0, 3.0)
+#: The grid of the gain sensitivity section (a subset of the library's default grid).
+SENSITIVITY_K_REP0 = (10.0, 20.0, 30.0, 60.0, 90.0)
+SENSITIVITY_RADII = (10.0, 30.0, 50.0, 80.0)
 
 #: Resolution of the figures [dots per inch]: small files, to be committed.
 FIGURE_DPI = 72
@@ -113,17 +116,8 @@ def _jobs(scenarios: Mapping[str, Scenario]) -> list[tuple[Scenario, Variant]]:
     def add(selection: Iterable[str], *variants: Variant) -> None:
         jobs.extend((scenarios[name], variant) for name in selection for variant in variants)
 
-    add(
-        names,
-        DEFAULT,
-        UNMITIGATED,
-        PAPER_FORM,
-        LINEAR,
-        KHATIB,
-        CIRCULAR,
-        WIDE_CIRCULAR,
-        NO_SUPPRESSION,
-    )
+    add(names, DEFAULT, UNMITIGATED, NO_SUPPRESSION)
+    add(_light(names), PAPER_FORM, LINEAR, KHATIB, CIRCULAR, WIDE_CIRCULAR)
     add(PAPER_SCENARIOS, *(_gamma_variant(label, gamma) for label, gamma in GAMMAS[1:]))
     add(HEAD_ON_SCENARIOS, NO_TIE_BREAK)
     add(("head-on", "narrow-gap"), KHATIB_PLAIN)
@@ -132,6 +126,11 @@ def _jobs(scenarios: Mapping[str, Scenario]) -> list[tuple[Scenario, Variant]]:
         *(_khatib_variant(g, r) for g in KHATIB_GAINS for r in KHATIB_INFLUENCES),
     )
     return jobs
+
+
+def _light(names: Sequence[str]) -> list[str]:
+    """The scenarios of the variant tables: all but the expensive dense-traffic one."""
+    return [name for name in names if name != JITTER_SCENARIO]
 
 
 class _Table:
@@ -385,7 +384,7 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         'The default `form = "gradient"` is minus the gradient of the Gamma-shifted '
         "potential with the gains held fixed; it always points away from the body.",
         "",
-        _variant_table(table, names, [DEFAULT, PAPER_FORM], label="form"),
+        _variant_table(table, _light(names), [DEFAULT, PAPER_FORM], label="form"),
         "",
         "## Attraction: the printed linear pull, or bounded",
         "",
@@ -396,7 +395,7 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         f"{defaults.max_attraction:g}, so that repulsion wins near a body at any range from "
         "the goal.",
         "",
-        _variant_table(table, names, [DEFAULT, LINEAR], label="attraction"),
+        _variant_table(table, _light(names), [DEFAULT, LINEAR], label="attraction"),
         "",
         "## Gamma: 0.34, 1/3 or 1",
         "",
@@ -425,7 +424,7 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "reaches no further ahead than the protected radius; the ellipse pushes sideways "
         "from far ahead (its `Y / b^2` term) while staying strong near the body.",
         "",
-        _variant_table(table, names, [DEFAULT, CIRCULAR, WIDE_CIRCULAR], label="contours"),
+        _variant_table(table, _light(names), [DEFAULT, CIRCULAR, WIDE_CIRCULAR], label="contours"),
         "",
         "## Classic APF (Khatib) as the baseline of Figs. 4a-b",
         "",
@@ -459,7 +458,7 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "",
         "Every method on every scenario:",
         "",
-        _variant_table(table, names, [DEFAULT, KHATIB, UNMITIGATED], label="method"),
+        _variant_table(table, _light(names), [DEFAULT, KHATIB, UNMITIGATED], label="method"),
         "",
         "## Jitter in dense traffic",
         "",
@@ -597,7 +596,7 @@ def sensitivity_section(out: Path, workers: int) -> tuple[str, list[Path]]:
     from wingfield.analysis.sensitivity import sensitivity_grid
     from wingfield.viz.sensitivity_plot import plot_sensitivity
 
-    result = sensitivity_grid(workers=workers)
+    result = sensitivity_grid(SENSITIVITY_K_REP0, SENSITIVITY_RADII, workers=workers)
     figure = save_figure(plot_sensitivity(result), out / "sensitivity.png", dpi=FIGURE_DPI)
     radii = [f"{radius:g}" for radius in result.radius_values]
 
