@@ -20,7 +20,7 @@ from wingfield.campaign import (
 )
 from wingfield.campaign.faults import hashed_normal, hashed_uniform
 from wingfield.campaign.sampling import BatchSetup
-from wingfield.campaign.simulator import unmitigated
+from wingfield.campaign.simulator import compiled_supports, unmitigated
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
@@ -100,9 +100,10 @@ def with_rows(setup: BatchSetup, updates: dict[int, dict[str, float]], spec) -> 
     )
 
 
+@pytest.mark.parametrize("engine", ["compiled", "numpy"])
 @pytest.mark.parametrize("intruder", ["non-cooperative", "cooperative"])
 @pytest.mark.parametrize("mitigated", [True, False])
-def test_batched_encounters_equal_simulate(intruder: str, mitigated: bool) -> None:
+def test_batched_encounters_equal_simulate(intruder: str, mitigated: bool, engine: str) -> None:
     spec = CampaignSpec(
         name="equal", runs=4, seed=11, encounter=PairwiseEncounter(intruder=intruder, **SHORT)
     )
@@ -117,16 +118,21 @@ def test_batched_encounters_equal_simulate(intruder: str, mitigated: bool) -> No
         spec,
     )
     params = spec.guidance if mitigated else unmitigated(spec.guidance)
-    flight = fly_batch(setup, params, spec.dt, record=True)
+    flight = fly_batch(setup, params, spec.dt, record=True, engine=engine)
     assert flight.position is not None
     for row in range(4):
         trajectory = simulate(as_scenario(setup, row, params, spec.dt))
         metrics = scenario_metrics(trajectory)
         samples = trajectory.time.size
         assert flight.steps[row] == samples - 1
-        np.testing.assert_allclose(
-            flight.position[row, :samples], trajectory.position, rtol=0, atol=1e-9
-        )
+        if engine == "numpy":
+            # the same numpy functions in the same order: bit-identical
+            np.testing.assert_array_equal(flight.position[row, :samples], trajectory.position)
+        else:
+            # compiled tan/atan/atan2/hypot and the polynomial model differ at the last bit
+            np.testing.assert_allclose(
+                flight.position[row, :samples], trajectory.position, rtol=0, atol=1e-9
+            )
         assert flight.min_separation[row] == pytest.approx(metrics.min_separation, abs=1e-9)
         assert bool(flight.violated[row]) == (metrics.violations > 0)
         own = metrics.agents[0]
@@ -295,3 +301,72 @@ def test_multi_uav_batch_rows() -> None:
         assert np.all(np.hypot(*(setup.goal[row] - starts[row]).T) >= 500.0)
     assert np.all(columns["unmitigated_min_separation_m"] >= 0.0)
     assert np.all(np.isfinite(columns["min_separation_m"]))
+
+
+@pytest.mark.parametrize(
+    "encounter",
+    [
+        PairwiseEncounter(intruder="cooperative", **SHORT),
+        PairwiseEncounter(**SHORT),
+        MultiEncounter(agents=3, area=600.0, min_path_length=400.0, min_start_separation=100.0),
+    ],
+)
+def test_the_compiled_engine_agrees_with_the_numpy_engine(encounter) -> None:
+    spec = CampaignSpec(
+        name="engines",
+        runs=6,
+        seed=17,
+        encounter=encounter,
+        faults=FaultSpec(
+            position_noise=(0.0, 12.0),
+            latency=(0.0, 0.5),
+            update_rate=(0.0, 2.0),
+            dropout_probability=(0.0, 0.3),
+        ),
+    )
+    setup = sample_batch(spec, np.arange(6, dtype=np.int64))
+    assert setup.has_faults
+    for params in (spec.guidance, unmitigated(spec.guidance)):
+        compiled = fly_batch(setup, params, spec.dt, engine="compiled")
+        reference = fly_batch(setup, params, spec.dt, engine="numpy")
+        np.testing.assert_array_equal(compiled.steps, reference.steps)
+        np.testing.assert_array_equal(compiled.reached, reference.reached)
+        np.testing.assert_array_equal(compiled.bank_reversals, reference.bank_reversals)
+        for name in ("pair_min_separation", "time_to_goal", "path_length", "max_bank"):
+            np.testing.assert_allclose(
+                getattr(compiled, name), getattr(reference, name), rtol=0, atol=1e-8
+            )
+    # the fault models made a difference to the guided flight (both engines applied them)
+    perfect = fly_batch(setup, spec.guidance, spec.dt, faults=False, engine="compiled")
+    faulty = fly_batch(setup, spec.guidance, spec.dt, engine="compiled")
+    assert not np.array_equal(perfect.pair_min_separation, faulty.pair_min_separation)
+
+
+def test_the_model_trigonometry_is_chosen_per_uav_not_per_batch() -> None:
+    # a very slow UAV needs the library sin/cos/tan; the other runs of its batch do not
+    spec = CampaignSpec(name="slow", runs=3, seed=4, encounter=PairwiseEncounter(**SHORT))
+    setup = sample_batch(spec, np.arange(3, dtype=np.int64))
+    airspeed = setup.airspeed.copy()
+    airspeed[0, 0] = 0.04
+    slow = replace(setup, airspeed=airspeed)
+    together = fly_batch(slow, spec.guidance, spec.dt)
+    alone = fly_batch(setup, spec.guidance, spec.dt)
+    assert np.all(np.isfinite(together.path_length))
+    for row in (1, 2):
+        assert together.min_separation[row] == alone.min_separation[row]
+        assert together.path_length[row, 0] == alone.path_length[row, 0]
+        assert together.time_to_goal[row, 0] == alone.time_to_goal[row, 0]
+
+
+def test_laws_without_a_kernel_fly_with_numpy() -> None:
+    spec = CampaignSpec(name="khatib", runs=2, seed=8, encounter=PairwiseEncounter(**SHORT))
+    setup = sample_batch(spec, np.arange(2, dtype=np.int64))
+    khatib = replace(spec.guidance, method="khatib")
+    assert not compiled_supports(khatib) and compiled_supports(spec.guidance)
+    automatic = fly_batch(setup, khatib, spec.dt)
+    reference = fly_batch(setup, khatib, spec.dt, engine="numpy")
+    np.testing.assert_array_equal(automatic.pair_min_separation, reference.pair_min_separation)
+    with pytest.raises(ValueError, match="compiled engine supports method"):
+        fly_batch(setup, khatib, spec.dt, engine="compiled")
+    with pytest.raises(ValueError, match="engine must be one of"):
+        fly_batch(setup, spec.guidance, spec.dt, engine="fortran")

@@ -137,6 +137,23 @@ def _freeze(old: FixedWingState, new: FixedWingState, moving: NDArray[np.bool_])
     )
 
 
+#: The engines of :func:`fly_batch`.
+ENGINES: tuple[str, ...] = ("auto", "compiled", "numpy")
+
+
+def compiled_supports(params: GuidanceParams) -> bool:
+    """Whether the compiled engine implements a law (see
+    :func:`wingfield.kernels.stepper.guidance_parameter_row`: the Cauchy law or none,
+    bounded or linear attraction, elliptic contours)."""
+    from wingfield.kernels.stepper import guidance_parameter_row
+
+    try:
+        guidance_parameter_row(params, 1.0)
+    except ValueError:
+        return False
+    return True
+
+
 def fly_batch(
     setup: BatchSetup,
     params: GuidanceParams,
@@ -146,6 +163,7 @@ def fly_batch(
     vehicle: FixedWingParams | None = None,
     record: bool = False,
     deadband: float = DEFAULT_REVERSAL_DEADBAND,
+    engine: str = "auto",
 ) -> BatchFlight:
     """Fly B encounters at once.
 
@@ -165,12 +183,218 @@ def fly_batch(
         Keep every sample's positions (for tests and plots).
     deadband : float
         Dead band of the bank-reversal count [rad].
+    engine : {"auto", "compiled", "numpy"}
+        ``"compiled"``: the numba step of :mod:`wingfield.kernels.encounters`;
+        ``"numpy"``: the library's numpy functions (the reference, and the engine of the
+        laws the kernels do not implement); ``"auto"``: compiled when
+        :func:`compiled_supports` the law, numpy otherwise. The choice depends on the law
+        alone, so every batch of a campaign is flown by the same engine.
 
     Returns
     -------
     BatchFlight
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     vehicle = vehicle or FixedWingParams()
+    if engine == "auto":
+        engine = "compiled" if compiled_supports(params) else "numpy"
+    if engine == "numpy":
+        return _fly_numpy(setup, params, dt, faults, vehicle, record, deadband)
+    return _fly_compiled(setup, params, dt, faults, vehicle, record, deadband)
+
+
+def _pairs(n_agents: int, n_bodies: int) -> tuple[tuple[int, int], ...]:
+    """Body indices of every pair with at least one agent, agent first."""
+    return tuple((i, j) for i in range(n_agents) for j in range(i + 1, n_bodies))
+
+
+def _create_tracks(setup: BatchSetup, n_agents: int, n_bodies: int) -> Tracks:
+    return Tracks.create(
+        setup.noise_key,
+        setup.position_noise,
+        setup.latency_steps,
+        setup.interval_steps,
+        setup.dropout_probability,
+        n_agents,
+        n_bodies,
+    )
+
+
+def _fly_compiled(
+    setup: BatchSetup,
+    params: GuidanceParams,
+    dt: float,
+    faults: bool,
+    vehicle: FixedWingParams,
+    record: bool,
+    deadband: float,
+) -> BatchFlight:
+    """The compiled engine: :func:`~wingfield.kernels.encounters.fly_encounter_steps`.
+
+    Without faults the kernel flies up to :data:`_COMPACT_EVERY` steps per call; with
+    faults the tracks are updated here (numpy) and the kernel flies one step per call.
+    """
+    from wingfield.kernels.encounters import fly_encounter_steps
+    from wingfield.kernels.stepper import (
+        _polynomial_trigonometry_holds,
+        _transition,
+        guidance_parameter_row,
+    )
+
+    size, n_agents, _ = setup.start.shape
+    n_obstacles = setup.obstacle_start.shape[1]
+    n_bodies = n_agents + n_obstacles
+    max_steps = int(np.max(setup.n_steps)) if size else 0
+    pairs = _pairs(n_agents, n_bodies)
+    pair_first = np.array([i for i, _ in pairs], dtype=np.int64)
+    pair_second = np.array([j for _, j in pairs], dtype=np.int64)
+    row = guidance_parameter_row(params, dt)
+    transition, substeps, substep = _transition(vehicle, dt)
+    airspeed = np.ascontiguousarray(setup.airspeed, dtype=np.float64)
+    # decided for each UAV on its own airspeed, so that no run depends on its batch
+    if _polynomial_trigonometry_holds(
+        airspeed.reshape(-1), row[None, :], vehicle.gravity, substep
+    ):
+        polynomial = np.ones((size, n_agents), dtype=bool)
+    else:
+        polynomial = np.array(
+            [
+                _polynomial_trigonometry_holds(
+                    np.array([speed]), row[None, :], vehicle.gravity, substep
+                )
+                for speed in airspeed.reshape(-1).tolist()
+            ],
+            dtype=bool,
+        ).reshape(size, n_agents)
+    tracks = None
+    if faults and params.method != "none" and setup.has_faults:
+        tracks = _create_tracks(setup, n_agents, n_bodies)
+
+    state = initial_state(setup.start, setup.course, airspeed)
+    velocity = state.velocity
+    # every per-run array, batch axis first; finished runs are dropped from all of them
+    run: dict[str, NDArray[Any]] = {
+        "row": np.arange(size, dtype=np.intp),
+        "n_steps": setup.n_steps,
+        "steps": np.zeros(size, dtype=np.int64),
+        "position": state.position,
+        "course": state.course,
+        "bank": state.bank,
+        "roll_rate": state.roll_rate,
+        "velocity": velocity,
+        "airspeed": state.airspeed,
+        "goal": setup.goal,
+        "goal_radius": setup.goal_radius,
+        "params": np.broadcast_to(row, (size, n_agents, row.size)),
+        "polynomial": polynomial,
+        "memory": np.full((size, n_agents), np.nan),
+        "active": np.ones((size, n_agents), dtype=bool),
+        "reached": np.zeros((size, n_agents), dtype=bool),
+        "time_to_goal": np.full((size, n_agents), np.nan),
+        "path_length": np.zeros((size, n_agents)),
+        "max_bank": np.zeros((size, n_agents)),
+        "reversals": np.zeros((size, n_agents), dtype=np.int64),
+        "last_sign": np.zeros((size, n_agents)),
+        "obstacle_start": setup.obstacle_start,
+        "obstacle_velocity": setup.obstacle_velocity,
+        "radius": setup.radius,
+        "separation": np.full((size, len(pairs)), np.inf),
+    }
+    run = {name: np.array(value, order="C", copy=True) for name, value in run.items()}
+    final = {name: run[name].copy() for name in _OUTPUTS}
+    history = [run["position"].copy()] if record else None
+    no_position = np.zeros((0, n_agents, n_bodies, 2))
+    no_seen = np.zeros((0, n_agents, n_bodies), dtype=bool)
+
+    step = 0
+    while step < max_steps:
+        if not record and step % _COMPACT_EVERY == 0 and run["row"].size > 8:
+            alive = run["active"] & (step < run["n_steps"])[:, None]
+            running = np.any(alive, axis=1)
+            if np.count_nonzero(running) < _COMPACT_BELOW * running.size:
+                _store(final, run)
+                keep = np.flatnonzero(running)
+                run = {name: value[keep] for name, value in run.items()}
+                if tracks is not None:
+                    tracks = tracks.select(keep)
+        if tracks is not None or record:
+            until = step + 1
+        else:
+            until = min(max_steps, (step // _COMPACT_EVERY + 1) * _COMPACT_EVERY)
+        seen_position, seen_velocity, seen = no_position, no_position, no_seen
+        if tracks is not None:
+            now = step * dt
+            obstacle_now = run["obstacle_start"] + run["obstacle_velocity"] * now
+            tracks.update(
+                step,
+                np.concatenate((run["position"], obstacle_now), axis=1),
+                np.concatenate((run["velocity"], run["obstacle_velocity"]), axis=1),
+            )
+            seen_position, seen_velocity = tracks.perceived(step, dt)
+            seen = tracks.seen
+        count = run["row"].size * n_agents
+        reached_step = fly_encounter_steps(
+            step,
+            until,
+            dt,
+            vehicle.gravity,
+            deadband,
+            n_agents,
+            run["n_steps"],
+            run["steps"],
+            run["position"].reshape(count, 2),
+            run["course"].reshape(count),
+            run["bank"].reshape(count),
+            run["roll_rate"].reshape(count),
+            run["velocity"].reshape(count, 2),
+            run["airspeed"].reshape(count),
+            run["goal"].reshape(count, 2),
+            run["goal_radius"].reshape(count),
+            run["params"].reshape(count, row.size),
+            run["polynomial"].reshape(count),
+            run["memory"].reshape(count),
+            run["active"].reshape(count),
+            run["reached"].reshape(count),
+            run["time_to_goal"].reshape(count),
+            run["path_length"].reshape(count),
+            run["max_bank"].reshape(count),
+            run["reversals"].reshape(count),
+            run["last_sign"].reshape(count),
+            run["obstacle_start"],
+            run["obstacle_velocity"],
+            run["radius"],
+            pair_first,
+            pair_second,
+            run["separation"],
+            tracks is not None,
+            np.ascontiguousarray(seen_position),
+            np.ascontiguousarray(seen_velocity),
+            np.ascontiguousarray(seen),
+            transition,
+            substeps,
+            substep,
+        )
+        if reached_step < until:
+            break  # no run flies any more
+        if history is not None:
+            history.append(run["position"].copy())
+        step = until
+    _store(final, run)
+    return _result(setup, pairs, final, history)
+
+
+def _fly_numpy(
+    setup: BatchSetup,
+    params: GuidanceParams,
+    dt: float,
+    faults: bool,
+    vehicle: FixedWingParams,
+    record: bool,
+    deadband: float,
+) -> BatchFlight:
+    """The numpy engine: :func:`wingfield.guidance.guidance_step` and
+    :func:`wingfield.models.coordinated_turn_step` over the batch, one step at a time."""
     size, n_agents, _ = setup.start.shape
     n_obstacles = setup.obstacle_start.shape[1]
     n_bodies = n_agents + n_obstacles
@@ -345,7 +569,18 @@ def fly_batch(
         if record:
             history.append(new_state.position.copy())
     _store(final, run)
+    return _result(setup, pairs, final, history if record else None)
 
+
+def _result(
+    setup: BatchSetup,
+    pairs: tuple[tuple[int, int], ...],
+    final: dict[str, NDArray[Any]],
+    history: list[FloatArray] | None,
+) -> BatchFlight:
+    """The flight's figures from the final per-run arrays of :data:`_OUTPUTS`."""
+    first = np.array([i for i, _ in pairs], dtype=np.intp)
+    second = np.array([j for _, j in pairs], dtype=np.intp)
     start = setup.start
     line = setup.goal - start
     line_length = np.maximum(np.hypot(line[..., 0], line[..., 1]), 1e-12)
@@ -362,7 +597,7 @@ def fly_batch(
         max_bank=final["max_bank"],
         bank_reversals=final["reversals"],
         steps=final["steps"],
-        position=np.stack(history, axis=1) if record else None,
+        position=np.stack(history, axis=1) if history is not None else None,
     )
 
 
