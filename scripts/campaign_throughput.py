@@ -7,6 +7,11 @@ encounter and one body at a time; the campaign engine is timed everything includ
 (sampling, both flights, metrics, Parquet part files, summary), in one process and with
 local worker processes. The scalar loop's results are checked against the engine's.
 
+The campaign flies with its default engine (compiled, numba). Before timing, one tiny
+campaign is flown in a separate process, so that numba's on-disk cache holds the compiled
+kernels (a one-time compilation per installation, about a minute); loading them from that
+cache in every process that flies is timed.
+
 Usage::
 
     python scripts/campaign_throughput.py [--runs 4000] [--scalar-runs 40] [--workers 2]
@@ -17,6 +22,8 @@ from __future__ import annotations
 import argparse
 import math
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -157,6 +164,13 @@ def main() -> None:
     arguments = parser.parse_args()
 
     spec = CampaignSpec(name="throughput", runs=arguments.runs, seed=2026)
+    warm = (
+        "import tempfile; from wingfield.campaign import CampaignSpec, run_campaign; "
+        "folder = tempfile.TemporaryDirectory(); "
+        "run_campaign(CampaignSpec(name='warm', runs=2, seed=1), folder.name, workers=1); "
+        "folder.cleanup()"
+    )
+    subprocess.run([sys.executable, "-c", warm], check=True)
     params = spec.guidance
     model = FixedWingParams()
     setup = sample_batch(spec, np.arange(arguments.scalar_runs, dtype=np.int64))

@@ -9,6 +9,17 @@ closest approach within each step, the bank-reversal count has a 0.5 degree dead
 extra path is measured up to where the UAV stopped. They are accumulated step by step, so
 no trajectory is kept (except on request, for tests).
 
+Two engines fly that step. ``"compiled"`` (the default for every law the kernels
+implement) is :func:`wingfield.kernels.encounters.fly_encounter_steps`, a numba loop over
+the batch built on the shared compiled guidance and model kernels; it agrees with
+:func:`~wingfield.sim.simulate` to 1e-9 m (tested; measured about 1e-13 m: compiled
+``tan``, ``atan2`` and ``hypot`` and the polynomial model trigonometry differ from
+numpy's at the last bit). ``"numpy"``
+is the library's numpy functions over the batch, one step at a time: bit-identical with
+:func:`~wingfield.sim.simulate`, kept as the reference and for the laws without a kernel
+(Khatib's field, the path attraction, circular contours). The fault models
+(:class:`~wingfield.campaign.faults.Tracks`) are numpy in both.
+
 Runs never interact: all arithmetic is elementwise along the batch axis and nothing is
 reduced across runs, so a run's result does not depend on the other runs of its batch.
 Each run ends at its own step count, or when all its UAVs have arrived. Finished runs
@@ -38,7 +49,7 @@ from wingfield.models.fixed_wing import (
 )
 from wingfield.sim.simulate import closest_point_on_segment
 
-__all__ = ["BatchFlight", "fly_batch"]
+__all__ = ["ENGINES", "BatchFlight", "compiled_supports", "fly_batch"]
 
 
 @dataclass(frozen=True)
