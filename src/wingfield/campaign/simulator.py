@@ -24,13 +24,14 @@ Runs never interact: all arithmetic is elementwise along the batch axis and noth
 reduced across runs, so a run's result does not depend on the other runs of its batch.
 Each run ends at its own step count, or when all its UAVs have arrived. Finished runs
 are dropped from the arrays as the batch goes on (which changes no run's arithmetic).
-The guidance memory of jitter suppression (the last bank command of each UAV) is carried
-from step to step exactly as :func:`~wingfield.sim.simulate` carries it.
+The guidance memory of jitter suppression (every field of
+:class:`~wingfield.guidance.GuidanceMemory`, per UAV) is carried from step to step exactly
+as :func:`~wingfield.sim.simulate` carries it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,9 @@ from wingfield.models.fixed_wing import (
 from wingfield.sim.simulate import closest_point_on_segment
 
 __all__ = ["ENGINES", "BatchFlight", "compiled_supports", "fly_batch"]
+
+#: The fields of the guidance memory, carried per UAV as arrays ``memory_<field>``.
+_MEMORY_FIELDS = tuple(item.name for item in fields(GuidanceMemory))
 
 
 @dataclass(frozen=True)
@@ -448,7 +452,7 @@ def _fly_numpy(
         "bank": state.bank,
         "roll_rate": state.roll_rate,
         "airspeed": state.airspeed,
-        "memory": np.full((size, n_agents), np.nan),
+        **{f"memory_{name}": np.full((size, n_agents), np.nan) for name in _MEMORY_FIELDS},
         "active": np.ones((size, n_agents), dtype=bool),
         "reached": np.zeros((size, n_agents), dtype=bool),
         "time_to_goal": np.full((size, n_agents), np.nan),
@@ -502,7 +506,7 @@ def _fly_numpy(
         else:
             seen_position = body_position[:, others]
             seen_velocity = body_velocity[:, others]
-        command, _ = guidance_step(
+        command, remembered = guidance_step(
             state.position[:, :, None, :],
             velocity[:, :, None, :],
             state.course[:, :, None],
@@ -514,12 +518,14 @@ def _fly_numpy(
             run["radius"][:, others],
             counted[:, :, None, :],
             params,
-            GuidanceMemory(run["memory"][:, :, None]),
+            GuidanceMemory(*(run[f"memory_{name}"][:, :, None] for name in _MEMORY_FIELDS)),
             dt,
             gravity=vehicle.gravity,
         )
         command = np.where(alive, command[..., 0], 0.0)
-        run["memory"] = np.where(alive, command, run["memory"])
+        for name in _MEMORY_FIELDS:
+            key = f"memory_{name}"
+            run[key] = np.where(alive, getattr(remembered, name)[..., 0], run[key])
         moved = coordinated_turn_step(state, command, vehicle, dt)
         new_state = _freeze(state, moved, alive)
 
