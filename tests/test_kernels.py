@@ -19,18 +19,26 @@ without the chaos.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from wingfield.fields.cauchy import cauchy_force
-from wingfield.guidance import GuidanceMemory, GuidanceParams, guidance_step, repulsive_force
+from wingfield.guidance import (
+    GuidanceMemory,
+    GuidanceParams,
+    guidance_step,
+    initial_guidance_memory,
+    repulsive_force,
+)
 from wingfield.io import load_scenario
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
 kernels_field = pytest.importorskip("wingfield.kernels.field")
 stepper = pytest.importorskip("wingfield.kernels.stepper")
+M_BANK = pytest.importorskip("wingfield.kernels._step").M_BANK
 
 TRAJECTORY_TOLERANCE = 1e-9  # [m]
 
@@ -201,6 +209,33 @@ def test_compiled_simulation_equals_simulate_with_and_without_cutoff(
     _assert_same_flight(scenario, cutoff_tolerance=1e-3)
 
 
+def _assert_every_step_equal(scenario: Scenario, tolerance: float | None = None) -> None:
+    """Restart the compiled swarm from every state of the numpy flight; compare one step."""
+    trajectory = simulate(scenario)
+    swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=tolerance)
+    worst = 0.0
+    for step in range(trajectory.time.size - 1):
+        swarm.position[:] = trajectory.position[step]
+        swarm.course[:] = trajectory.course[step]
+        swarm.bank[:] = trajectory.bank[step]
+        swarm.roll_rate[:] = trajectory.roll_rate[step]
+        swarm.active[:] = trajectory.active[step]
+        swarm.velocity[:] = swarm.airspeed[:, None] * np.stack(
+            (np.cos(swarm.course), np.sin(swarm.course)), axis=-1
+        )
+        # the last command from numpy; the low-passed force direction is the swarm's own,
+        # from forces on the same restored states
+        swarm.memory[:, M_BANK] = trajectory.bank_command[step - 1] if step > 0 else np.nan
+        if step == 0:
+            swarm.memory[:] = np.nan
+        swarm.steps_done = step
+        swarm.step()
+        np.testing.assert_array_equal(swarm.active, trajectory.active[step + 1])
+        assert np.max(np.abs(swarm.last_command - trajectory.bank_command[step])) < 1e-9
+        worst = max(worst, float(np.max(np.abs(swarm.position - trajectory.position[step + 1]))))
+    assert worst < TRAJECTORY_TOLERANCE
+
+
 @pytest.mark.parametrize(
     ("seed", "n_agents", "n_obstacles", "params", "tolerance"),
     [
@@ -214,25 +249,7 @@ def test_every_compiled_step_equals_the_numpy_step_in_dense_crowds(
     seed: int, n_agents: int, n_obstacles: int, params: GuidanceParams, tolerance: float | None
 ) -> None:
     scenario = _crowd(seed, n_agents, n_obstacles, params, smallest_obstacle=25.0, duration=45.0)
-    trajectory = simulate(scenario)
-    swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=tolerance)
-    worst = 0.0
-    for step in range(trajectory.time.size - 1):
-        swarm.position[:] = trajectory.position[step]
-        swarm.course[:] = trajectory.course[step]
-        swarm.bank[:] = trajectory.bank[step]
-        swarm.roll_rate[:] = trajectory.roll_rate[step]
-        swarm.active[:] = trajectory.active[step]
-        swarm.velocity[:] = swarm.airspeed[:, None] * np.stack(
-            (np.cos(swarm.course), np.sin(swarm.course)), axis=-1
-        )
-        swarm.memory[:] = trajectory.bank_command[step - 1] if step > 0 else np.nan
-        swarm.steps_done = step
-        swarm.step()
-        np.testing.assert_array_equal(swarm.active, trajectory.active[step + 1])
-        assert np.max(np.abs(swarm.last_command - trajectory.bank_command[step])) < 1e-9
-        worst = max(worst, float(np.max(np.abs(swarm.position - trajectory.position[step + 1]))))
-    assert worst < TRAJECTORY_TOLERANCE
+    _assert_every_step_equal(scenario, tolerance)
 
 
 def test_compiled_simulation_with_mixed_laws_follows_each_agents_own_law() -> None:
@@ -252,8 +269,10 @@ def test_compiled_simulation_with_mixed_laws_follows_each_agents_own_law() -> No
 
 def test_cutoff_ignores_bodies_beyond_it() -> None:
     # one UAV flies east; a static obstacle 3 km north cannot reach it within the cutoff
+    # (the paper's law: the dead zones of jitter suppression would swallow its pull)
     agent = AgentSpec(id="a", start=(0.0, 0.0), goal=(600.0, 0.0), airspeed=15.0,
-                      protected_radius=30.0)  # fmt: skip
+                      protected_radius=30.0,
+                      guidance=GuidanceParams(jitter_suppression=False))  # fmt: skip
     far = ObstacleSpec(id="far", position=(300.0, 3000.0), protected_radius=30.0)
     with_far = Scenario(name="far", duration=20.0, dt=0.1, agents=(agent,), obstacles=(far,))
     alone = Scenario(name="alone", duration=20.0, dt=0.1, agents=(agent,))
@@ -324,27 +343,93 @@ def test_fly_encounters_rejects_bad_shapes_and_values() -> None:
         stepper.fly_encounters(np.zeros((1, 2, 2)), np.ones((1, 2, 2)), 0.0, 30.0)
 
 
-@pytest.mark.parametrize("previous", [math.nan, 0.2])
-def test_one_uav_command_equals_the_numpy_guidance_step(previous: float) -> None:
+#: Each stage of jitter suppression turned off in turn (the lag, off by default, on).
+WITHOUT_EACH_STAGE = {
+    "no-course-dead-zone": GuidanceParams(course_dead_zone=0.0),
+    "no-force-confidence": GuidanceParams(force_confidence=0.0),
+    "confidence-by-force-alone": GuidanceParams(steady_direction=1.0),
+    "always-steady": GuidanceParams(steady_direction=0.0),
+    "slow-direction-filter": GuidanceParams(direction_filter_time=3.0),
+    "no-taper": GuidanceParams(reversal_taper=0.0),
+    "no-bank-dead-zone": GuidanceParams(bank_dead_zone=0.0),
+    "with-lag": GuidanceParams(command_filter_time=0.3),
+    "off": GuidanceParams(jitter_suppression=False),
+}
+
+
+@pytest.mark.parametrize("stage", sorted(WITHOUT_EACH_STAGE))
+def test_compiled_simulation_equals_simulate_with_each_jitter_stage_changed(stage: str) -> None:
+    params = WITHOUT_EACH_STAGE[stage]
+    scenario = _crowd(15, 5, 2, params, duration=50.0)
+    # a crowd: compared step by step (see the module docstring), and whole for 20 s
+    _assert_every_step_equal(scenario)
+    _assert_same_flight(replace(scenario, duration=20.0))
+    # the change matters: the flight differs from the one of the default law
+    default = simulate(_crowd(15, 5, 2, GuidanceParams(), duration=50.0))
+    flown = simulate(scenario)
+    steps = min(default.time.size, flown.time.size)
+    assert np.max(np.abs(default.bank_command[:steps] - flown.bank_command[:steps])) > 1e-6
+
+
+@pytest.mark.parametrize(
+    "remembered", [(math.nan, math.nan, math.nan), (0.2, 0.6, -0.3), (-0.1, -0.05, 0.02)]
+)
+@pytest.mark.parametrize("stage", ["default", "with-lag", "confidence-by-force-alone", "off"])
+def test_one_uav_step_equals_the_numpy_guidance_step(
+    remembered: tuple[float, float, float], stage: str
+) -> None:
     rng = np.random.default_rng(11)
     obstacles = rng.uniform(-400.0, 400.0, (200, 2))
     velocities = rng.normal(0.0, 5.0, (200, 2))
     radii = rng.uniform(10.0, 80.0, 200)
-    params = GuidanceParams()
+    params = WITHOUT_EACH_STAGE.get(stage, GuidanceParams())
+    previous, east, north = remembered
     for course in (-2.0, 0.3, 3.0):
         position = rng.uniform(-100.0, 100.0, 2)
         goal = np.array([2000.0, -300.0])
         velocity = 15.0 * np.array([[math.cos(course), math.sin(course)]])
-        expected, _ = guidance_step(
+        expected, memory = guidance_step(
             position[None], velocity, [course], [15.0], goal[None], position[None], obstacles,
             velocities, radii, np.ones((1, 200), dtype=bool), params,
-            GuidanceMemory(np.array([previous])), 0.02,
+            GuidanceMemory(np.array([previous]), np.array([east]), np.array([north])), 0.02,
         )  # fmt: skip
-        got = stepper.one_uav_command(
-            position, course, 15.0, goal, obstacles, velocities, radii,
-            previous_command=previous, dt=0.02,
+        got = stepper.one_uav_step(
+            position, course, 15.0, goal, obstacles, velocities, radii, params,
+            previous_command=previous, previous_force_direction=(east, north), dt=0.02,
+        )  # fmt: skip
+        assert got[0] == pytest.approx(float(expected[0]), abs=1e-12)
+        assert got[1] == pytest.approx(float(memory.force_east[0]), abs=1e-12)
+        assert got[2] == pytest.approx(float(memory.force_north[0]), abs=1e-12)
+        assert got[0] == stepper.one_uav_command(
+            position, course, 15.0, goal, obstacles, velocities, radii, params,
+            previous_command=previous, previous_force_direction=(east, north), dt=0.02,
+        )  # fmt: skip
+
+
+def test_one_uav_step_near_a_cancelling_body_weakens_the_turn_like_numpy() -> None:
+    # the attraction east, a body ahead pushing back: the net force is short and points
+    # off to the side; a swinging remembered direction makes the turn weaker
+    position = np.array([0.0, 0.0])
+    goal = np.array([3000.0, 0.0])
+    body = np.array([[100.0, 5.0]])
+    still = np.zeros((1, 2))
+    radius = np.array([30.0])
+    params = GuidanceParams()
+    velocity = 15.0 * np.array([[1.0, 0.0]])
+    results = []
+    for east, north in ((math.nan, math.nan), (0.0, 0.0)):
+        expected, _ = guidance_step(
+            position[None], velocity, [0.0], [15.0], goal[None], position[None], body, still,
+            radius, np.ones((1, 1), dtype=bool), params,
+            replace(initial_guidance_memory(1), force_east=[east], force_north=[north]), 0.1,
+        )  # fmt: skip
+        got, _, _ = stepper.one_uav_step(
+            position, 0.0, 15.0, goal, body, still, radius, params,
+            previous_force_direction=(east, north), dt=0.1,
         )  # fmt: skip
         assert got == pytest.approx(float(expected[0]), abs=1e-12)
+        results.append(got)
+    assert 0.0 < abs(results[1]) < abs(results[0])
 
 
 def test_compiled_results_are_deterministic() -> None:

@@ -34,7 +34,18 @@ P_MAX_BANK = 9
 P_REPEL = 10  # 1: Cauchy repulsion, 0: none
 P_TAPER = 11  # jitter suppression: width of the taper before half a turn (0: off)
 P_FILTER_WEIGHT = 12  # jitter suppression: 1 - exp(-dt / tau) of the lag (-1: off)
-PARAMETER_COLUMNS = 13
+P_COURSE_DEAD_ZONE = 13  # jitter suppression: dead zone on the heading error [rad] (0: off)
+P_FORCE_CONFIDENCE = 14  # jitter suppression: force_confidence (0: no confidence factor)
+P_DIRECTION_WEIGHT = 15  # 1 - exp(-dt / direction_filter_time) of the force-direction low-pass
+P_STEADY_DIRECTION = 16  # jitter suppression: steady_direction
+P_BANK_DEAD_ZONE = 17  # jitter suppression: dead zone on the bank command [rad] (0: off)
+PARAMETER_COLUMNS = 18
+
+# columns of the per-agent guidance memory (NaN before the first command)
+M_BANK = 0  # the last bank command [rad]
+M_FORCE_EAST = 1  # the low-passed unit vector along the net force, east part
+M_FORCE_NORTH = 2  # and north part
+MEMORY_COLUMNS = 3
 
 
 @njit(cache=True, inline="always")
@@ -75,6 +86,22 @@ def repulsion_range(
 
 
 @njit(cache=True, inline="always")
+def attraction_force(
+    own_x: float, own_y: float, goal_x: float, goal_y: float, row: FloatArray
+) -> tuple[float, float]:
+    """The attraction on one agent, as :func:`attractive_force` (bounded or linear)."""
+    pull_x = 2.0 * row[P_K_ATT] * (goal_x - own_x)
+    pull_y = 2.0 * row[P_K_ATT] * (goal_y - own_y)
+    if row[P_LINEAR] == 0.0:
+        size = math.hypot(pull_x, pull_y)
+        if size > row[P_MAX_ATTRACTION]:
+            scale = row[P_MAX_ATTRACTION] / size
+            pull_x *= scale
+            pull_y *= scale
+    return pull_x, pull_y
+
+
+@njit(cache=True, inline="always")
 def agent_force(
     own_x: float,
     own_y: float,
@@ -107,14 +134,7 @@ def agent_force(
     exactly zero), in the order of the cell grid when ``use_grid``; then only the 3 x 3
     cells around the agent are visited, and bodies beyond their cutoff are skipped.
     """
-    pull_x = 2.0 * row[P_K_ATT] * (goal_x - own_x)
-    pull_y = 2.0 * row[P_K_ATT] * (goal_y - own_y)
-    if row[P_LINEAR] == 0.0:
-        size = math.hypot(pull_x, pull_y)
-        if size > row[P_MAX_ATTRACTION]:
-            scale = row[P_MAX_ATTRACTION] / size
-            pull_x *= scale
-            pull_y *= scale
+    pull_x, pull_y = attraction_force(own_x, own_y, goal_x, goal_y, row)
     push_x = 0.0
     push_y = 0.0
     if row[P_REPEL] != 0.0:
@@ -159,36 +179,98 @@ def agent_force(
 
 
 @njit(cache=True, inline="always")
+def _sign(value: float) -> float:
+    """``numpy.sign`` of a float (0 at 0)."""
+    return 1.0 if value > 0.0 else (-1.0 if value < 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
 def bank_from_force(
     force_x: float,
     force_y: float,
+    attraction_x: float,
+    attraction_y: float,
     vx: float,
     vy: float,
     course: float,
     airspeed: float,
     row: FloatArray,
-    previous: float,
+    previous_bank: float,
+    previous_east: float,
+    previous_north: float,
     gravity: float,
-) -> float:
-    """:func:`course_command`, :func:`bank_command` and :func:`filter_bank_command`.
+) -> tuple[float, float, float]:
+    """The heading-to-bank stage of :func:`guidance_step` for one agent.
 
-    ``previous`` is the agent's last command (its guidance memory; NaN before the first).
-    Returns the command to hold over the step, which is also the new memory.
+    :func:`course_command`, :func:`track_force_direction`, :func:`turn_confidence`,
+    :func:`bank_command` and :func:`filter_bank_command`, on scalars.
+
+    Parameters
+    ----------
+    force_x, force_y : float
+        The net force on the agent (attraction plus repulsion).
+    attraction_x, attraction_y : float
+        The attraction part of it (:func:`attraction_force`).
+    vx, vy : float
+        The agent's velocity [m/s]; its direction is the course command where the net
+        force is exactly zero.
+    course, airspeed : float
+        [rad], [m/s]
+    row : ndarray, shape (PARAMETER_COLUMNS,)
+        From :func:`~wingfield.kernels.stepper.guidance_parameter_row` for the step
+        ``dt``, which enters only through the two filter weights of the row.
+    previous_bank, previous_east, previous_north : float
+        The agent's guidance memory (columns ``M_*``): the last command and the
+        low-passed unit vector along the net force; NaN before the first step.
+    gravity : float
+        [m/s^2]
+
+    Returns
+    -------
+    command, east, north : float
+        The command to hold over the step [rad] and the new low-passed unit vector; the
+        new memory is ``(command, east, north)``.
     """
+    size = math.hypot(force_x, force_y)
     course_command = math.atan2(force_y, force_x)
-    if not math.hypot(force_x, force_y) > 0.0:
+    if not size > 0.0:
         course_command = math.atan2(vy, vx)
+    # the low-pass of the unit vector along the force (kept without jitter suppression)
+    unit_x = force_x / size if size > 0.0 else 0.0
+    unit_y = force_y / size if size > 0.0 else 0.0
+    weight = row[P_DIRECTION_WEIGHT]
+    east = unit_x
+    if not math.isnan(previous_east):
+        east = previous_east + weight * (unit_x - previous_east)
+    north = unit_y
+    if not math.isnan(previous_north):
+        north = previous_north + weight * (unit_y - previous_north)
+    # the confidence in the force's direction (1 without jitter suppression)
+    confidence = 1.0
+    fraction = row[P_FORCE_CONFIDENCE]
+    if fraction != 0.0:
+        reference = fraction * math.hypot(attraction_x, attraction_y)
+        ratio = size / reference if reference > 0.0 else 1.0
+        steady = row[P_STEADY_DIRECTION]
+        trusted = 0.0
+        if steady < 1.0:
+            steadiness = min(math.hypot(east, north), 1.0)
+            trusted = min(1.0, max(0.0, (steadiness - steady) / (1.0 - steady)))
+        confidence = max(min(1.0, ratio), trusted)
     error = wrap_scalar(course_command - course)
+    magnitude = abs(error)
+    effective = _sign(error) * max(magnitude - row[P_COURSE_DEAD_ZONE], 0.0) * confidence
     max_bank = row[P_MAX_BANK]
-    bank = math.atan(airspeed * row[P_HEADING_GAIN] * error / gravity)
+    bank = math.atan(airspeed * row[P_HEADING_GAIN] * effective / gravity)
     bank = min(max_bank, max(-max_bank, bank))
     taper = row[P_TAPER]
     if taper > 0.0:
-        bank = bank * min(1.0, max(0.0, (math.pi - abs(error)) / taper))
-    weight = row[P_FILTER_WEIGHT]
-    if weight >= 0.0 and not math.isnan(previous):
-        bank = previous + weight * (bank - previous)
-    return float(bank)
+        bank = bank * min(1.0, max(0.0, (math.pi - magnitude) / taper))
+    bank = _sign(bank) * max(abs(bank) - row[P_BANK_DEAD_ZONE], 0.0)
+    lag = row[P_FILTER_WEIGHT]
+    if lag >= 0.0 and not math.isnan(previous_bank):
+        bank = previous_bank + lag * (bank - previous_bank)
+    return float(bank), float(east), float(north)
 
 
 @njit(cache=True, inline="always")

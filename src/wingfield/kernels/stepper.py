@@ -36,10 +36,15 @@ from wingfield.guidance import GuidanceParams
 from wingfield.kernels import _step
 from wingfield.kernels._pair import bank_tangent, small_sin_cos_sinc, wrap_scalar
 from wingfield.kernels._step import (
+    M_BANK,
+    M_FORCE_EAST,
+    M_FORCE_NORTH,
+    MEMORY_COLUMNS,
     PARAMETER_COLUMNS,
     advance_agent,
     agent_force,
     arrival,
+    attraction_force,
     bank_from_force,
     segment_distance,
 )
@@ -55,6 +60,7 @@ __all__ = [
     "fly_encounters",
     "guidance_parameter_row",
     "one_uav_command",
+    "one_uav_step",
     "simulate_compiled",
 ]
 
@@ -102,6 +108,11 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
     row[_step.P_FILTER_WEIGHT] = (
         -math.expm1(-dt / params.command_filter_time) if filtered else -1.0
     )
+    row[_step.P_COURSE_DEAD_ZONE] = params.course_dead_zone if jitter else 0.0
+    row[_step.P_FORCE_CONFIDENCE] = params.force_confidence if jitter else 0.0
+    row[_step.P_DIRECTION_WEIGHT] = -math.expm1(-dt / params.direction_filter_time)
+    row[_step.P_STEADY_DIRECTION] = params.steady_direction
+    row[_step.P_BANK_DEAD_ZONE] = params.bank_dead_zone if jitter else 0.0
     return row
 
 
@@ -376,11 +387,18 @@ def _swarm_step_source(
                 obstacle_cutoff_squared, use_grid, cell_start, origin_x, origin_y,
                 cell_size, columns, rows,
             )  # fmt: skip
-            command[agent] = bank_from_force(
-                force_x, force_y, velocity[agent, 0], velocity[agent, 1], course[agent],
-                airspeed[agent], params[agent], memory[agent], gravity,
+            pull_x, pull_y = attraction_force(
+                position[agent, 0], position[agent, 1], goal[agent, 0], goal[agent, 1],
+                params[agent],
             )  # fmt: skip
-            memory[agent] = command[agent]
+            command[agent], east, north = bank_from_force(
+                force_x, force_y, pull_x, pull_y, velocity[agent, 0], velocity[agent, 1],
+                course[agent], airspeed[agent], params[agent], memory[agent, M_BANK],
+                memory[agent, M_FORCE_EAST], memory[agent, M_FORCE_NORTH], gravity,
+            )  # fmt: skip
+            memory[agent, M_BANK] = command[agent]
+            memory[agent, M_FORCE_EAST] = east
+            memory[agent, M_FORCE_NORTH] = north
     blocks = (count + _BLOCK - 1) // _BLOCK
     for block in prange(blocks):
         first = block * _BLOCK
@@ -545,8 +563,11 @@ class CompiledSwarm:
         self._arrived = np.zeros(n_agents, dtype=bool)
         self._entry = np.zeros(n_agents)
         self._command = np.zeros(n_agents)
-        #: The guidance memory: each agent's last bank command (NaN before the first).
-        self.memory = np.full(n_agents, np.nan)
+        #: The guidance memory ``(N, 3)``: each agent's last bank command and low-passed
+        #: unit vector along its net force (columns ``M_BANK``, ``M_FORCE_EAST``,
+        #: ``M_FORCE_NORTH`` of :mod:`wingfield.kernels._step`); NaN before the first
+        #: step, frozen once the agent has arrived.
+        self.memory = np.full((n_agents, MEMORY_COLUMNS), np.nan)
         self.last_command = np.zeros(n_agents)
         self.velocity = np.ascontiguousarray(
             self.airspeed[:, None] * np.stack((np.cos(self.course), np.sin(self.course)), axis=-1)
@@ -802,7 +823,7 @@ def _fly_batch(
         vx = np.empty(agents)
         vy = np.empty(agents)
         command = np.zeros(agents)
-        memory = np.full(agents, np.nan)
+        memory = np.full((agents, MEMORY_COLUMNS), np.nan)
         old = np.empty((agents, 2))
         body_x = np.empty(agents)
         body_y = np.empty(agents)
@@ -836,11 +857,18 @@ def _fly_batch(
                     cutoff_squared[:flying], no_obstacles, no_obstacles, no_radius,
                     no_radius, False, no_index, 0.0, 0.0, 1.0, 1, 1,
                 )  # fmt: skip
-                command[agent] = bank_from_force(
-                    force_x, force_y, vx[agent], vy[agent], course[agent], speed[agent],
-                    own_params[agent], memory[agent], gravity,
+                pull_x, pull_y = attraction_force(
+                    x[agent], y[agent], own_goal[agent, 0], own_goal[agent, 1],
+                    own_params[agent],
                 )  # fmt: skip
-                memory[agent] = command[agent]
+                command[agent], east, north = bank_from_force(
+                    force_x, force_y, pull_x, pull_y, vx[agent], vy[agent], course[agent],
+                    speed[agent], own_params[agent], memory[agent, M_BANK],
+                    memory[agent, M_FORCE_EAST], memory[agent, M_FORCE_NORTH], gravity,
+                )  # fmt: skip
+                memory[agent, M_BANK] = command[agent]
+                memory[agent, M_FORCE_EAST] = east
+                memory[agent, M_FORCE_NORTH] = north
             old[:, :] = position
             for agent in range(agents):
                 if active[agent]:
@@ -999,7 +1027,7 @@ def fly_encounters(
 
 
 @njit(cache=True, fastmath=_REASSOCIATE)
-def _one_command(
+def _one_step(
     state: FloatArray,
     goal: FloatArray,
     obstacle_position: FloatArray,
@@ -1007,8 +1035,9 @@ def _one_command(
     obstacle_radius: FloatArray,
     params: FloatArray,
     gravity: float,
-) -> float:
-    # state: x, y, course, airspeed, last command (NaN: none)
+) -> tuple[float, float, float]:
+    # state: x, y, course, airspeed, last command, then optionally the low-passed force
+    # direction east and north (NaN or absent: none)
     x = state[0:1]
     y = state[1:2]
     vx = np.empty(1)
@@ -1023,9 +1052,93 @@ def _one_command(
         no_bodies, no_bodies, no_bodies, no_bodies, obstacle_position, obstacle_velocity,
         obstacle_radius, cutoff, False, no_index, 0.0, 0.0, 1.0, 1, 1,
     )  # fmt: skip
+    pull_x, pull_y = attraction_force(x[0], y[0], goal[0, 0], goal[0, 1], params[0])
+    east = state[5] if state.shape[0] > 5 else math.nan
+    north = state[6] if state.shape[0] > 6 else math.nan
     return bank_from_force(
-        force_x, force_y, vx[0], vy[0], state[2], state[3], params[0], state[4], gravity
+        force_x, force_y, pull_x, pull_y, vx[0], vy[0], state[2], state[3], params[0],
+        state[4], east, north, gravity,
+    )  # fmt: skip
+
+
+@njit(cache=True, fastmath=_REASSOCIATE)
+def _one_command(
+    state: FloatArray,
+    goal: FloatArray,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    params: FloatArray,
+    gravity: float,
+) -> float:
+    # the command of _one_step alone
+    command, _, _ = _one_step(
+        state, goal, obstacle_position, obstacle_velocity, obstacle_radius, params, gravity
     )
+    return command
+
+
+def one_uav_step(
+    position: FloatArray,
+    course: float,
+    airspeed: float,
+    goal: FloatArray,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    params: GuidanceParams | None = None,
+    *,
+    previous_command: float = math.nan,
+    previous_force_direction: tuple[float, float] = (math.nan, math.nan),
+    dt: float = 0.02,
+    gravity: float = 9.80665,
+) -> tuple[float, float, float]:
+    """One guidance call for one UAV among M bodies: the command and the new memory.
+
+    :func:`wingfield.guidance.guidance_step` for one UAV (net force, course and bank
+    command, jitter suppression), compiled and without threads. Pass the returned
+    memory to the next call.
+
+    Parameters
+    ----------
+    position, goal : ndarray, shape (2,)
+        [m]
+    course, airspeed : float
+        [rad], [m/s]
+    obstacle_position, obstacle_velocity : ndarray, shape (M, 2)
+    obstacle_radius : ndarray, shape (M,)
+    params : GuidanceParams, optional
+    previous_command : float
+        The last command returned [rad]; NaN for the first call.
+    previous_force_direction : tuple of float
+        The last low-passed unit vector along the net force (east, north) returned; NaN
+        for the first call.
+    dt : float
+        [s] How long the command will be held (50 Hz: 0.02 s).
+    gravity : float
+
+    Returns
+    -------
+    command, force_east, force_north : float
+        The bank command [rad] and the new low-passed force direction (the memory
+        :class:`~wingfield.guidance.GuidanceMemory` holds, with the command).
+    """
+    row = guidance_parameter_row(params or GuidanceParams(), dt)[None, :]
+    east, north = previous_force_direction
+    state = np.array(
+        [position[0], position[1], course, airspeed, previous_command, east, north],
+        dtype=np.float64,
+    )
+    command, new_east, new_north = _one_step(
+        state,
+        np.ascontiguousarray(np.reshape(goal, (1, 2)), dtype=np.float64),
+        np.ascontiguousarray(obstacle_position, dtype=np.float64),
+        np.ascontiguousarray(obstacle_velocity, dtype=np.float64),
+        np.ascontiguousarray(obstacle_radius, dtype=np.float64),
+        row,
+        gravity,
+    )
+    return float(command), float(new_east), float(new_north)
 
 
 def one_uav_command(
@@ -1039,41 +1152,14 @@ def one_uav_command(
     params: GuidanceParams | None = None,
     *,
     previous_command: float = math.nan,
+    previous_force_direction: tuple[float, float] = (math.nan, math.nan),
     dt: float = 0.02,
     gravity: float = 9.80665,
 ) -> float:
-    """One guidance call for one UAV among M bodies: the bank command [rad].
-
-    The onboard use: :func:`wingfield.guidance.guidance_step` for one UAV (net force,
-    course and bank command, jitter suppression), compiled and without threads.
-
-    Parameters
-    ----------
-    position, goal : ndarray, shape (2,)
-        [m]
-    course, airspeed : float
-        [rad], [m/s]
-    obstacle_position, obstacle_velocity : ndarray, shape (M, 2)
-    obstacle_radius : ndarray, shape (M,)
-    params : GuidanceParams, optional
-    previous_command : float
-        The last command returned (the guidance memory) [rad]; NaN for the first call.
-    dt : float
-        [s] How long the command will be held (50 Hz: 0.02 s).
-    gravity : float
-    """
-    row = guidance_parameter_row(params or GuidanceParams(), dt)[None, :]
-    state = np.array(
-        [position[0], position[1], course, airspeed, previous_command], dtype=np.float64
-    )
-    return float(
-        _one_command(
-            state,
-            np.ascontiguousarray(np.reshape(goal, (1, 2)), dtype=np.float64),
-            np.ascontiguousarray(obstacle_position, dtype=np.float64),
-            np.ascontiguousarray(obstacle_velocity, dtype=np.float64),
-            np.ascontiguousarray(obstacle_radius, dtype=np.float64),
-            row,
-            gravity,
-        )
-    )
+    """The bank command of :func:`one_uav_step` alone [rad] (same parameters)."""
+    command, _, _ = one_uav_step(
+        position, course, airspeed, goal, obstacle_position, obstacle_velocity,
+        obstacle_radius, params, previous_command=previous_command,
+        previous_force_direction=previous_force_direction, dt=dt, gravity=gravity,
+    )  # fmt: skip
+    return command
