@@ -437,3 +437,20 @@ def test_compiled_results_are_deterministic() -> None:
     first = stepper.simulate_compiled(scenario, cutoff_tolerance=1e-3)
     second = stepper.simulate_compiled(scenario, cutoff_tolerance=1e-3)
     np.testing.assert_array_equal(first.position, second.position)
+
+
+def test_compiled_memory_starts_unset_and_freezes_when_an_agent_arrives() -> None:
+    scenario = load_scenario("head-on-uavs")
+    swarm = stepper.CompiledSwarm(scenario)
+    assert np.all(np.isnan(swarm.memory))
+    swarm.step()
+    assert np.all(np.isfinite(swarm.memory))
+    # the first step has no history: the low-passed direction is the force's own
+    np.testing.assert_allclose(np.hypot(swarm.memory[:, 1], swarm.memory[:, 2]), 1.0)
+    frozen: dict[int, np.ndarray] = {}
+    while swarm.active.any() and swarm.steps_done < 10_000:
+        swarm.step()
+        for agent in np.flatnonzero(~swarm.active):
+            remembered = frozen.setdefault(int(agent), swarm.memory[agent].copy())
+            np.testing.assert_array_equal(swarm.memory[agent], remembered)
+    assert len(frozen) == swarm.n_agents
