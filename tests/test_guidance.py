@@ -89,8 +89,8 @@ def _suppressed_law(error: np.ndarray, speed: float, params: GuidanceParams) -> 
         -params.max_bank,
         params.max_bank,
     )
-    bank = bank * np.clip((math.pi - np.abs(error)) / params.reversal_taper, 0.0, 1.0)
-    result: np.ndarray = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    result: np.ndarray = bank * np.clip((math.pi - np.abs(error)) / params.reversal_taper, 0, 1)
     return result
 
 
@@ -113,6 +113,11 @@ def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn() -
     inside = np.abs(errors) <= DEFAULT.course_dead_zone
     np.testing.assert_array_equal(suppressed[inside], 0.0)
     assert np.count_nonzero(suppressed) > 0.9 * errors.size
+    # near half a turn it is zero only at half a turn: a UAV flying away from its goal
+    # turns back (the dead zone comes before the taper)
+    near_half_turn = np.linspace(math.pi - 0.3, math.pi - 1e-6, 500)
+    assert np.all(bank_command(near_half_turn, 0.0, 15.0, DEFAULT) > 0.0)
+    assert np.all(bank_command(-near_half_turn, 0.0, 15.0, DEFAULT) < 0.0)
 
 
 def test_turn_confidence_scales_the_turn_where_the_repulsion_cancels_the_attraction() -> None:
@@ -220,6 +225,8 @@ def test_without_jitter_suppression_the_bank_command_is_the_paper_law(
 ) -> None:
     paper = GuidanceParams(jitter_suppression=False)
     error = math.remainder(course_cmd - course, 2.0 * math.pi)
+    if error >= math.pi:
+        error -= 2.0 * math.pi  # half a turn is resolved as a right turn (wrap_angle)
     expected = max(-paper.max_bank, min(paper.max_bank, math.atan(speed * 0.8 * error / 9.80665)))
     command = bank_command(course_cmd, course, speed, paper, confidence=confidence)
     assert float(command) == pytest.approx(expected, abs=1e-12)

@@ -43,12 +43,18 @@ the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attra
   but turns ``F`` steadily, and that turn is never weakened;
 * small, slow swings of the course command (distant bodies, a field that is discontinuous
   where a relative velocity passes through zero): the error first loses a dead zone,
-  ``e_d = sign(e) max(|e| - course_dead_zone, 0)``, and the bank a second one at the end.
+  ``e_d = sign(e) max(|e| - course_dead_zone, 0)``, and the bank a second one before the
+  taper.
 
 So the bank command is (``w = reversal_taper``)
 
-    phi_0 = clip(atan(V k_psi s e_d / g), -max_bank, max_bank) clip((pi - |e|) / w, 0, 1)
-    phi   = sign(phi_0) max(|phi_0| - bank_dead_zone, 0)
+    phi_0 = clip(atan(V k_psi s e_d / g), -max_bank, max_bank)
+    phi   = sign(phi_0) max(|phi_0| - bank_dead_zone, 0) clip((pi - |e|) / w, 0, 1)
+
+The taper comes last so that the bank is zero only at exactly half a turn, an unstable
+point that a UAV leaves (were the dead zone last, the taper would bring the bank into it
+over a band of errors near half a turn, and a UAV flying straight away from its goal would
+stay in that band).
 
 Every stage is continuous in the error and the force and only lowers the loop gain (none
 is a switch with memory, such as a hysteresis on the turn direction, which made UAVs loop),
@@ -664,9 +670,13 @@ def bank_command(
         -params.max_bank,
         params.max_bank,
     )
+    # the dead zone before the taper: the other way round, the taper brings the bank
+    # into the dead zone near half a turn, and a UAV flying straight away from its goal
+    # would stay there
+    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
     if params.reversal_taper > 0.0:
         bank = bank * np.clip((np.pi - size) / params.reversal_taper, 0.0, 1.0)
-    result: FloatArray = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    result: FloatArray = bank
     return result
 
 

@@ -250,6 +250,7 @@ def _fly_compiled(
     Without faults the kernel flies up to :data:`_COMPACT_EVERY` steps per call; with
     faults the tracks are updated here (numpy) and the kernel flies one step per call.
     """
+    from wingfield.kernels._step import MEMORY_COLUMNS
     from wingfield.kernels.encounters import fly_encounter_steps
     from wingfield.kernels.stepper import (
         _polynomial_trigonometry_holds,
@@ -303,7 +304,7 @@ def _fly_compiled(
         "goal_radius": setup.goal_radius,
         "params": np.broadcast_to(row, (size, n_agents, row.size)),
         "polynomial": polynomial,
-        "memory": np.full((size, n_agents), np.nan),
+        "memory": np.full((size, n_agents, MEMORY_COLUMNS), np.nan),
         "active": np.ones((size, n_agents), dtype=bool),
         "reached": np.zeros((size, n_agents), dtype=bool),
         "time_to_goal": np.full((size, n_agents), np.nan),
@@ -368,7 +369,7 @@ def _fly_compiled(
             run["goal_radius"].reshape(count),
             run["params"].reshape(count, row.size),
             run["polynomial"].reshape(count),
-            run["memory"].reshape(count),
+            run["memory"].reshape(count, MEMORY_COLUMNS),
             run["active"].reshape(count),
             run["reached"].reshape(count),
             run["time_to_goal"].reshape(count),

@@ -263,10 +263,10 @@ def bank_from_force(
     max_bank = row[P_MAX_BANK]
     bank = math.atan(airspeed * row[P_HEADING_GAIN] * effective / gravity)
     bank = min(max_bank, max(-max_bank, bank))
+    bank = _sign(bank) * max(abs(bank) - row[P_BANK_DEAD_ZONE], 0.0)
     taper = row[P_TAPER]
     if taper > 0.0:
         bank = bank * min(1.0, max(0.0, (math.pi - magnitude) / taper))
-    bank = _sign(bank) * max(abs(bank) - row[P_BANK_DEAD_ZONE], 0.0)
     lag = row[P_FILTER_WEIGHT]
     if lag >= 0.0 and not math.isnan(previous_bank):
         bank = previous_bank + lag * (bank - previous_bank)

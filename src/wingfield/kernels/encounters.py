@@ -32,7 +32,15 @@ from numba import njit
 from numpy.typing import NDArray
 
 from wingfield.fields._vectors import FloatArray
-from wingfield.kernels._step import agent_force, bank_from_force, segment_distance
+from wingfield.kernels._step import (
+    M_BANK,
+    M_FORCE_EAST,
+    M_FORCE_NORTH,
+    agent_force,
+    attraction_force,
+    bank_from_force,
+    segment_distance,
+)
 from wingfield.kernels.stepper import _BLOCK, _advance_block
 
 __all__ = ["fly_encounter_steps"]
@@ -104,8 +112,9 @@ def fly_encounter_steps(
         Each UAV's guidance parameter row (:func:`guidance_parameter_row`).
     polynomial : ndarray of bool, shape (B N)
         Whether the model step may use polynomial trigonometry for that UAV.
-    memory : ndarray, shape (B N)
-        The guidance memory (last bank command, NaN before the first).
+    memory : ndarray, shape (B N, MEMORY_COLUMNS)
+        The guidance memory (columns ``M_*`` of :mod:`wingfield.kernels._step`: the last
+        bank command and the low-passed force direction), NaN before the first step.
     active, reached : ndarray of bool, shape (B N)
     time_to_goal, path_length, max_bank, last_sign : ndarray, shape (B N)
     reversals : ndarray of int64, shape (B N)
@@ -219,11 +228,18 @@ def fly_encounter_steps(
                     body_velocity[:found], body_radius[:found], body_cutoff_squared[:found],
                     False, no_index, 0.0, 0.0, 1.0, 1, 1,
                 )  # fmt: skip
-                command[own] = bank_from_force(
-                    force_x, force_y, velocity[own, 0], velocity[own, 1], course[own],
-                    airspeed[own], params[own], memory[own], gravity,
+                attraction_x, attraction_y = attraction_force(
+                    position[own, 0], position[own, 1], goal[own, 0], goal[own, 1], params[own]
+                )
+                command[own], east, north = bank_from_force(
+                    force_x, force_y, attraction_x, attraction_y, velocity[own, 0],
+                    velocity[own, 1], course[own], airspeed[own], params[own],
+                    memory[own, M_BANK], memory[own, M_FORCE_EAST], memory[own, M_FORCE_NORTH],
+                    gravity,
                 )  # fmt: skip
-                memory[own] = command[own]
+                memory[own, M_BANK] = command[own]
+                memory[own, M_FORCE_EAST] = east
+                memory[own, M_FORCE_NORTH] = north
         # then every UAV moves
         old[:, :] = position
         for first in range(0, count, _BLOCK):
