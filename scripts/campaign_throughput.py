@@ -98,7 +98,9 @@ def fly_scalar(
     bank = roll = 0.0
     last = math.nan
     goal_radius = max(10.0, speed**2 / (GRAVITY * math.tan(p.max_bank)))
-    weight = -math.expm1(-dt / p.command_filter_time)
+    lag = -math.expm1(-dt / p.command_filter_time) if p.command_filter_time > 0.0 else 1.0
+    direction_weight = -math.expm1(-dt / p.direction_filter_time)
+    east = north = math.nan
     separation = math.inf
     for step in range(n_steps):
         ox = obstacle[0] + velocity[0] * (step * dt)
@@ -108,16 +110,39 @@ def fly_scalar(
         size = math.hypot(fx, fy)
         if size > p.max_attraction:
             fx, fy = fx * p.max_attraction / size, fy * p.max_attraction / size
+        pull = math.hypot(fx, fy)
         if p.method == "cauchy":
             rx, ry = _cauchy(x - ox, y - oy, vx - velocity[0], vy - velocity[1], b, p)
             fx, fy = fx + rx, fy + ry
-        course_cmd = math.atan2(fy, fx) if math.hypot(fx, fy) > 0.0 else math.atan2(vy, vx)
+        net = math.hypot(fx, fy)
+        course_cmd = math.atan2(fy, fx) if net > 0.0 else math.atan2(vy, vx)
         error = _wrap(course_cmd - course)
-        command = math.atan(speed * p.heading_gain * error / GRAVITY)
-        command = max(-p.max_bank, min(p.max_bank, command))
-        if p.jitter_suppression:
-            command *= max(0.0, min(1.0, (math.pi - abs(error)) / p.reversal_taper))
-            command = command if math.isnan(last) else last + weight * (command - last)
+        if not p.jitter_suppression:
+            command = math.atan(speed * p.heading_gain * error / GRAVITY)
+            command = max(-p.max_bank, min(p.max_bank, command))
+        else:
+            # the low-passed force direction, its steadiness and the turn confidence
+            ux, uy = (fx / net, fy / net) if net > 0.0 else (0.0, 0.0)
+            east = ux if math.isnan(east) else east + direction_weight * (ux - east)
+            north = uy if math.isnan(north) else north + direction_weight * (uy - north)
+            steadiness = min(math.hypot(east, north), 1.0)
+            confidence = 1.0
+            if p.force_confidence > 0.0:
+                reference = p.force_confidence * pull
+                ratio = net / reference if reference > 0.0 else 1.0
+                trusted = 0.0
+                if p.steady_direction < 1.0:
+                    trusted = (steadiness - p.steady_direction) / (1.0 - p.steady_direction)
+                    trusted = max(0.0, min(1.0, trusted))
+                confidence = max(min(1.0, ratio), trusted)
+            shrunk = math.copysign(max(abs(error) - p.course_dead_zone, 0.0), error)
+            command = math.atan(speed * p.heading_gain * shrunk * confidence / GRAVITY)
+            command = max(-p.max_bank, min(p.max_bank, command))
+            command = math.copysign(max(abs(command) - p.bank_dead_zone, 0.0), command)
+            if p.reversal_taper > 0.0:
+                command *= max(0.0, min(1.0, (math.pi - abs(error)) / p.reversal_taper))
+            if p.command_filter_time > 0.0 and not math.isnan(last):
+                command = last + lag * (command - last)
             last = command
         old_x, old_y = x, y
         tan_bank = math.tan(bank)
