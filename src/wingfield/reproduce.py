@@ -445,8 +445,17 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "centres, so it can only slow the approach, never turn it; the UAV, which cannot "
         "slow down, flies on into the body. The narrow-gap geometry (the paper does not "
         "print it) leaves the straight path 35 m from the nearer body, outside its "
-        "b = 20 m, so it does not trap either law. The gain sweep shows that no choice of "
-        "gain or influence radius rescues the head-on case:",
+        "b = 20 m, so it does not trap either law. "
+        + (
+            "The gain sweep shows that no choice of gain or influence radius below rescues "
+            "the head-on case:"
+            if not any(
+                table("head-on", _khatib_variant(gain, influence)).kept
+                for gain in KHATIB_GAINS
+                for influence in KHATIB_INFLUENCES
+            )
+            else "Some choices of gain and influence radius do pass the head-on case:"
+        ),
         "",
         _khatib_section(table),
         "",
