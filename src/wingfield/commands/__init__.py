@@ -9,7 +9,20 @@ heavy work is imported inside the handlers.
 
 from __future__ import annotations
 
-__all__ = ["COMMAND_MODULES"]
+import argparse
+
+__all__ = ["COMMAND_MODULES", "worker_count"]
 
 #: Modules (under ``wingfield.commands``) whose subcommands the CLI registers, in order.
 COMMAND_MODULES: tuple[str, ...] = ("reproduce", "campaign", "bench")
+
+
+def worker_count(text: str) -> int:
+    """``argparse`` type of a ``--workers`` option: a whole number, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value

@@ -8,17 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from wingfield.commands import worker_count
+
 __all__ = ["add_parser"]
-
-
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
-    return value
 
 
 def _command_campaign(arguments: argparse.Namespace) -> int:
@@ -109,7 +101,7 @@ def add_parser(commands: Any) -> None:
     campaign.add_argument("--out", required=True, metavar="DIR", help="campaign folder")
     campaign.add_argument(
         "--workers",
-        type=_workers,
+        type=worker_count,
         metavar="N",
         help="local worker processes (default: all cores; 1: in this process)",
     )

@@ -7,17 +7,9 @@ import os
 import sys
 from typing import Any
 
+from wingfield.commands import worker_count
+
 __all__ = ["add_parser"]
-
-
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
-    return value
 
 
 def add_parser(commands: Any) -> None:
@@ -35,7 +27,7 @@ def add_parser(commands: Any) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=_workers,
+        type=worker_count,
         default=os.cpu_count() or 1,
         help="worker processes for the flights (default: all cores); the report does not "
         "depend on it",
