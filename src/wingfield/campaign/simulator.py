@@ -416,7 +416,7 @@ def _fly_numpy(
     n_bodies = n_agents + n_obstacles
     max_steps = int(np.max(setup.n_steps)) if size else 0
 
-    pairs = tuple((i, j) for i in range(n_agents) for j in range(i + 1, n_bodies))
+    pairs = _pairs(n_agents, n_bodies)
     first = np.array([i for i, _ in pairs], dtype=np.intp)
     second = np.array([j for _, j in pairs], dtype=np.intp)
     # each UAV sees every body but itself
@@ -427,15 +427,7 @@ def _fly_numpy(
     obstacle_ones = np.ones((size, n_obstacles), dtype=bool)
     tracks = None
     if faults and params.method != "none" and setup.has_faults:
-        tracks = Tracks.create(
-            setup.noise_key,
-            setup.position_noise,
-            setup.latency_steps,
-            setup.interval_steps,
-            setup.dropout_probability,
-            n_agents,
-            n_bodies,
-        )
+        tracks = _create_tracks(setup, n_agents, n_bodies)
 
     state = initial_state(setup.start, setup.course, setup.airspeed)
     # every per-run array, batch axis first; finished runs are dropped from all of them
