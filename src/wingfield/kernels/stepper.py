@@ -506,11 +506,8 @@ class CompiledSwarm:
         self.n_obstacles = n_obstacles = len(scenario.obstacles)
         self.dt = dt = scenario.dt
         self.params = np.array([guidance_parameter_row(a.guidance, dt) for a in agents])
-        self.start = np.array([a.start for a in agents], dtype=np.float64)
-        self.goal = np.array([a.goal for a in agents], dtype=np.float64)
-        self.airspeed = np.array([a.airspeed for a in agents], dtype=np.float64)
-        self.goal_radius = np.array(
-            [a.resolved_goal_radius(vehicle.gravity) for a in agents], dtype=np.float64
+        self.start, self.goal, self.airspeed, self.goal_radius = scenario.agent_arrays(
+            vehicle.gravity
         )
         self.position = self.start.copy()
         self.course = wrap_angle(np.array([a.initial_course() for a in agents]))
@@ -522,12 +519,7 @@ class CompiledSwarm:
         radii = scenario.body_radii()
         self.agent_radius = np.ascontiguousarray(radii[:n_agents])
         self.obstacle_radius = np.ascontiguousarray(radii[n_agents:])
-        self.obstacle_start = np.array(
-            [o.position for o in scenario.obstacles], dtype=np.float64
-        ).reshape(n_obstacles, 2)
-        self.obstacle_velocity = np.array(
-            [o.velocity for o in scenario.obstacles], dtype=np.float64
-        ).reshape(n_obstacles, 2)
+        self.obstacle_start, self.obstacle_velocity = scenario.obstacle_arrays()
         self.transition, self.substeps, self.substep = _transition(vehicle, dt)
         self.polynomial = _polynomial_trigonometry_holds(
             self.airspeed, self.params, vehicle.gravity, self.substep

@@ -156,6 +156,27 @@ class Scenario:
         """Ids of all bodies: the agents first, then the obstacles."""
         return tuple(a.id for a in self.agents) + tuple(o.id for o in self.obstacles)
 
+    def agent_arrays(
+        self, gravity: float = 9.80665
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The agents as arrays: starts and goals ``(N, 2)`` [m], airspeeds ``(N,)``
+        [m/s] and goal radii ``(N,)`` [m] (for ``gravity`` [m/s^2])."""
+        agents = self.agents
+        return (
+            np.array([a.start for a in agents], dtype=np.float64).reshape(len(agents), 2),
+            np.array([a.goal for a in agents], dtype=np.float64).reshape(len(agents), 2),
+            np.array([a.airspeed for a in agents], dtype=np.float64),
+            np.array([a.resolved_goal_radius(gravity) for a in agents], dtype=np.float64),
+        )
+
+    def obstacle_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacles' start positions and velocities, ``(M, 2)`` each [m], [m/s]."""
+        count = len(self.obstacles)
+        return (
+            np.array([o.position for o in self.obstacles], dtype=np.float64).reshape(count, 2),
+            np.array([o.velocity for o in self.obstacles], dtype=np.float64).reshape(count, 2),
+        )
+
     def body_radii(self) -> np.ndarray:
         """Protected radii of all bodies, agents first ``(N + M,)`` [m]."""
         return np.array(

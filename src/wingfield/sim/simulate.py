@@ -121,14 +121,8 @@ def simulate(
     dt = scenario.dt
     n_steps = max(1, math.ceil(scenario.duration / dt - 1e-9))
 
-    start = np.array([a.start for a in agents], dtype=np.float64)
-    goal = np.array([a.goal for a in agents], dtype=np.float64)
-    airspeed = np.array([a.airspeed for a in agents], dtype=np.float64)
-    goal_radius = np.array([a.resolved_goal_radius(vehicle.gravity) for a in agents])
-    obstacle_start = np.array([o.position for o in scenario.obstacles], dtype=np.float64)
-    obstacle_velocity = np.array([o.velocity for o in scenario.obstacles], dtype=np.float64)
-    obstacle_start = obstacle_start.reshape(n_obstacles, 2)
-    obstacle_velocity = obstacle_velocity.reshape(n_obstacles, 2)
+    start, goal, airspeed, goal_radius = scenario.agent_arrays(vehicle.gravity)
+    obstacle_start, obstacle_velocity = scenario.obstacle_arrays()
     body_radius = scenario.body_radii()
     not_self = np.ones((n_agents, n_agents + n_obstacles), dtype=bool)
     not_self[np.arange(n_agents), np.arange(n_agents)] = False
