@@ -52,25 +52,22 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _interval(values: Any, digits: int = 4) -> str:
-    if values is None:
-        return "undefined"
-    return f"[{values[0]:.{digits}g}, {values[1]:.{digits}g}]"
-
-
 def _summary_text(summary: dict[str, Any]) -> str:
+    from wingfield.io.campaign_report import format_interval
+
     if not summary.get("completed"):
         return f"{summary['name']}: no completed runs"
     ratio = summary["risk_ratio"]
     lines = [
         f"{summary['name']}: {summary['completed']} of {summary['runs']} runs",
         f"violations with avoidance: {summary['violations']} "
-        f"(rate {summary['violation_rate']:.4g}, 95% {_interval(summary['violation_rate_95'])})",
+        f"(rate {summary['violation_rate']:.4g}, "
+        f"95% {format_interval(summary['violation_rate_95'], 4)})",
         f"violations unmitigated:    {summary['unmitigated_violations']} "
         f"(rate {summary['unmitigated_violation_rate']:.4g})",
         "risk ratio: "
         + ("undefined (no unmitigated violation)" if ratio is None else f"{ratio:.4g}")
-        + f", 95% {_interval(summary['risk_ratio_95'])}",
+        + f", 95% {format_interval(summary['risk_ratio_95'], 4)}",
     ]
     for name, volume in summary["volumes"].items():
         lines.append(

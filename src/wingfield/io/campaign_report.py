@@ -11,7 +11,7 @@ import numpy as np
 from wingfield._atomic import write_text_atomic
 from wingfield.campaign.results import read_runs
 
-__all__ = ["write_report"]
+__all__ = ["format_interval", "write_report"]
 
 _SEPARATION_PNG = "min-separation.png"
 _RATES_PNG = "violation-rates.png"
@@ -19,7 +19,8 @@ _FAULTS_PNG = "risk-ratio-faults.png"
 _DPI = 80
 
 
-def _interval(values: Any, digits: int = 3) -> str:
+def format_interval(values: Any, digits: int = 3) -> str:
+    """``[lo, hi]`` to ``digits`` significant digits, or ``"undefined"`` for ``None``."""
     if values is None:
         return "undefined"
     return f"[{values[0]:.{digits}g}, {values[1]:.{digits}g}]"
@@ -71,8 +72,9 @@ def write_report(folder: Path) -> Path:
         f"| violations (separation < {radius:g} m) | {summary['violations']} "
         f"| {summary['unmitigated_violations']} |",
         f"| violation rate (95% Wilson) | {summary['violation_rate']:.4g} "
-        f"{_interval(summary['violation_rate_95'])} | {summary['unmitigated_violation_rate']:.4g} "
-        f"{_interval(summary['unmitigated_violation_rate_95'])} |",
+        f"{format_interval(summary['violation_rate_95'])} | "
+        f"{summary['unmitigated_violation_rate']:.4g} "
+        f"{format_interval(summary['unmitigated_violation_rate_95'])} |",
         f"| smallest separation [m] | {summary['min_separation_m']['min']:.1f} "
         f"| {summary['unmitigated_min_separation_m']['min']:.1f} |",
         f"| 1% quantile of separation [m] | {summary['min_separation_m']['q0.01']:.1f} "
@@ -90,13 +92,13 @@ def write_report(folder: Path) -> Path:
         "",
         f"**Risk ratio** (violations with avoidance / unmitigated, same runs): "
         f"**{_ratio(summary['risk_ratio'])}**, 95% paired bootstrap interval "
-        f"{_interval(summary['risk_ratio_95'])}.",
+        f"{format_interval(summary['risk_ratio_95'])}.",
         "",
     ]
     for name, entry in summary["volumes"].items():
         lines.append(
             f"- {name} risk ratio: {_ratio(entry['risk_ratio'])}, 95% "
-            f"{_interval(entry['risk_ratio_95'])}"
+            f"{format_interval(entry['risk_ratio_95'])}"
         )
     lines += [
         "",
@@ -135,7 +137,7 @@ def write_report(folder: Path) -> Path:
             lines += [
                 f"| {row['level']:g} | {row['runs']} | {row['violations']} "
                 f"| {row['unmitigated_violations']} | {_ratio(row['risk_ratio'])} "
-                f"{_interval(row['risk_ratio_95'])} |"
+                f"{format_interval(row['risk_ratio_95'])} |"
                 for row in rows
             ]
             lines.append("")
