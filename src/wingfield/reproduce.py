@@ -493,9 +493,7 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
 # ---------------------------------------------------------------------------- figures
 
 
-def _figures(
-    out: Path, scenarios: Mapping[str, Scenario], table: _Table
-) -> tuple[list[Path], dict[str, Trajectory]]:
+def _figures(out: Path, scenarios: Mapping[str, Scenario], table: _Table) -> list[Path]:
     flown: dict[str, Trajectory] = {}
 
     def trajectory(name: str, variant: Variant) -> Trajectory:
@@ -526,10 +524,8 @@ def _figures(
         written.append(save(plot_trajectories(flight, metrics=scenario_metrics(flight)), prefix))
     written.append(save(plot_roll(trajectory("buildings-and-intruder", DEFAULT)), "fig6b"))
     off, on = trajectory(JITTER_SCENARIO, NO_SUPPRESSION), trajectory(JITTER_SCENARIO, DEFAULT)
-    worst = max(
-        range(len(scenarios[JITTER_SCENARIO].agents)),
-        key=lambda index: scenario_metrics(off).agents[index].bank_reversals_per_min,
-    )
+    reversals = [agent.bank_reversals_per_min for agent in scenario_metrics(off).agents]
+    worst = reversals.index(max(reversals))
     agent_id = scenarios[JITTER_SCENARIO].agents[worst].id
     written.append(
         save(
@@ -549,7 +545,7 @@ def _figures(
             "jitter",
         )
     )
-    return written, flown
+    return written
 
 
 SensitivityHook = Callable[[Path, int], tuple[str, list[Path]]]
@@ -589,7 +585,7 @@ def reproduce(
     flights = fly_all(jobs, workers=workers)
     table = _Table(flights)
     say("drawing the figures")
-    figures, _ = _figures(folder, scenarios, table)
+    figures = _figures(folder, scenarios, table)
     say("gain sensitivity grid")
     section, extra = (sensitivity or sensitivity_section)(folder, workers)
     report = write_text_atomic(folder / "reproduction.md", _report(table, names, section))
