@@ -454,3 +454,86 @@ def test_compiled_memory_starts_unset_and_freezes_when_an_agent_arrives() -> Non
             remembered = frozen.setdefault(int(agent), swarm.memory[agent].copy())
             np.testing.assert_array_equal(swarm.memory[agent], remembered)
     assert len(frozen) == swarm.n_agents
+
+
+def _large_swarm(seed: int, n_agents: int, *, mixed: bool = False) -> Scenario:
+    """Random traffic of ``n_agents`` (at least ``RANGES_FROM``) in a 5 km square.
+
+    A tenth of the UAVs have their goal 40 m ahead, so they arrive within a few steps
+    and must then no longer be seen; ``mixed`` gives them different radii.
+    """
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(0.0, 5000.0, (n_agents, 2))
+    goal = rng.uniform(0.0, 5000.0, (n_agents, 2))
+    soon = rng.uniform(size=n_agents) < 0.1
+    heading = np.arctan2(goal[:, 1] - start[:, 1], goal[:, 0] - start[:, 0])
+    goal[soon] = start[soon] + 40.0 * np.stack((np.cos(heading), np.sin(heading)), axis=1)[soon]
+    agents = tuple(
+        AgentSpec(
+            id=f"u{index}",
+            start=(float(start[index, 0]), float(start[index, 1])),
+            goal=(float(goal[index, 0]), float(goal[index, 1])),
+            airspeed=15.0,
+            protected_radius=float(rng.uniform(20.0, 40.0)) if mixed else 30.0,
+        )
+        for index in range(n_agents)
+    )
+    return Scenario(name="large", duration=600.0, dt=0.1, agents=agents)
+
+
+def _fly_steps(swarm: object, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    commands = []
+    for _ in range(steps):
+        swarm.step()  # type: ignore[attr-defined]
+        commands.append(swarm.last_command.copy())  # type: ignore[attr-defined]
+    return swarm.position.copy(), np.array(commands)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("mixed", [False, True])
+def test_neighbour_ranges_give_the_same_steps_as_the_cell_grid(mixed: bool) -> None:
+    scenario = _large_swarm(4, stepper.RANGES_FROM + 88, mixed=mixed)
+    grid = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    grid.use_ranges = False
+    ranged = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    assert ranged.use_ranges and ranged.uniform is not mixed
+    # a skin of a few metres: the ranges are rebuilt every few steps
+    ranged.range_skin = 5.0
+    steps = 40
+    grid_position, grid_commands = _fly_steps(grid, steps)
+    ranged_position, ranged_commands = _fly_steps(ranged, steps)
+    assert 5 < ranged.range_builds < steps
+    assert 0 < int(ranged.reached.sum()) < ranged.n_agents
+    np.testing.assert_array_equal(ranged.active, grid.active)
+    # the same bodies, summed in another order: rounding only
+    assert np.max(np.abs(ranged_commands - grid_commands)) < 1e-9
+    assert np.max(np.abs(ranged_position - grid_position)) < TRAJECTORY_TOLERANCE
+
+
+def test_each_pair_once_gives_the_same_steps_as_each_agent_its_own_pairs() -> None:
+    scenario = _large_swarm(6, stepper.RANGES_FROM + 40)
+    once = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    twice = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    assert once.uniform
+    twice.uniform = False
+    once_position, once_commands = _fly_steps(once, 30)
+    twice_position, twice_commands = _fly_steps(twice, 30)
+    assert np.max(np.abs(once_commands - twice_commands)) < 1e-9
+    assert np.max(np.abs(once_position - twice_position)) < TRAJECTORY_TOLERANCE
+    assert np.any(once_commands != 0.0)
+
+
+def test_large_swarms_give_the_same_results_on_one_thread_and_two() -> None:
+    import numba
+
+    scenario = _large_swarm(7, stepper.RANGES_FROM + 10)
+    before = numba.get_num_threads()
+    results = []
+    try:
+        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(threads)
+            swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+            results.append(_fly_steps(swarm, 25))
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -149,3 +150,63 @@ def test_cutoff_grows_as_the_tolerance_shrinks_and_with_b() -> None:
 def test_cutoff_rejects_bad_input(arguments: dict[str, float], message: str) -> None:
     with pytest.raises(ValueError, match=message):
         cutoff.cutoff_radius(**arguments)
+
+
+@pytest.mark.parametrize("layout", ["uniform", "clustered", "line", "ring", "spread", "single"])
+def test_neighbour_ranges_hold_every_neighbour_within_the_radius(layout: str) -> None:
+    rng = np.random.default_rng(5)
+    if layout == "uniform":
+        points = rng.uniform(0.0, 2000.0, (700, 2))
+    elif layout == "clustered":
+        points = np.concatenate([rng.normal(c, 20.0, (150, 2)) for c in ((0, 0), (90, 0))])
+    elif layout == "line":
+        points = np.stack((np.zeros(400), np.linspace(-3e4, 3e4, 400)), axis=1)
+    elif layout == "ring":
+        angle = np.linspace(0.0, 2.0 * math.pi, 500, endpoint=False)
+        points = 4000.0 * np.stack((np.cos(angle), np.sin(angle)), axis=1)
+    elif layout == "spread":
+        points = np.concatenate([rng.normal(0.0, 50.0, (100, 2)), rng.normal(1e7, 50.0, (100, 2))])
+    else:
+        points = np.zeros((1, 2))
+    include = rng.uniform(size=len(points)) < 0.9
+    radius = 150.0
+    x = np.ascontiguousarray(points[:, 0])
+    y = np.ascontiguousarray(points[:, 1])
+    order, ranges, row_start = neighbours.build_neighbour_ranges(x, y, include, radius)
+    assert sorted(order.tolist()) == np.flatnonzero(include).tolist()
+    assert row_start[0] == 0 and row_start[-1] == order.size
+    assert np.all(np.diff(row_start) >= 0)
+    for first, last in itertools.pairwise(row_start):
+        # each grid row is sorted by x, so that a chord of it is a contiguous slice
+        assert np.all(np.diff(x[order[first:last]]) >= 0.0)
+    distance = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
+    for index in range(len(points)):
+        slots = np.concatenate([np.arange(first, last) for first, last in ranges[index]])
+        candidates = set(order[slots].tolist())
+        if not include[index]:
+            assert candidates == set()
+            continue
+        within = set(np.flatnonzero(include & (distance[index] <= radius)).tolist())
+        assert within <= candidates, f"point {index} misses {sorted(within - candidates)[:5]}"
+        # the three rows' slices do not overlap
+        assert len(slots) == len(candidates)
+
+
+def test_neighbour_ranges_are_tighter_than_the_three_by_three_cells() -> None:
+    rng = np.random.default_rng(8)
+    points = rng.uniform(0.0, 5000.0, (2000, 2))
+    x, y = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+    include = np.ones(len(points), dtype=bool)
+    radius = 400.0
+    _, ranges, _ = neighbours.build_neighbour_ranges(x, y, include, radius)
+    candidates = (ranges[:, :, 1] - ranges[:, :, 0]).sum(axis=1).mean()
+    cell_start, _, origin_x, origin_y, size, columns, rows = neighbours.build_cell_grid(
+        x, y, include, radius
+    )
+    column = np.minimum(columns - 1, ((x - origin_x) // size).astype(int))
+    row = np.minimum(rows - 1, ((y - origin_y) // size).astype(int))
+    cell_counts = np.diff(cell_start).reshape(rows, columns)
+    padded = np.pad(cell_counts, 1)
+    block = sum(padded[row + 1 + dr, column + 1 + dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1))
+    within = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1)) <= radius
+    assert within.sum(axis=1).mean() <= candidates < 0.85 * block.mean()

@@ -17,11 +17,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from wingfield.fields._vectors import FloatArray, as_vectors
 
-__all__ = ["CellGrid", "build_cell_grid", "neighbour_pairs"]
+__all__ = [
+    "CellGrid",
+    "NeighbourRanges",
+    "build_cell_grid",
+    "build_neighbour_ranges",
+    "neighbour_pairs",
+]
 
 IntArray = NDArray[np.int64]
 #: ``(cell_start, order, origin_x, origin_y, cell_size, columns, rows)``.
 CellGrid = tuple[IntArray, IntArray, float, float, float, int, int]
+#: ``(order, ranges, row_start)``.
+NeighbourRanges = tuple[IntArray, IntArray, IntArray]
+#: Grid rows searched per point by :func:`build_neighbour_ranges`.
+RANGE_ROWS = 3
 
 
 @njit(cache=True)
@@ -91,6 +101,82 @@ def build_cell_grid(
             order[fill[cell]] = index
             fill[cell] += 1
     return cell_start, order, low_x, low_y, size, columns, rows
+
+
+@njit(cache=True)
+def build_neighbour_ranges(
+    x: FloatArray, y: FloatArray, include: NDArray[np.bool_], radius: float
+) -> NeighbourRanges:
+    """For each included point, the sorted slots that can hold its neighbours.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (N,)
+        Coordinates [m], finite.
+    include : ndarray of bool, shape (N,)
+        Which points take part (as owners of ranges and as neighbours).
+    radius : float
+        Search radius [m], positive.
+
+    Returns
+    -------
+    order : ndarray of int64, shape (included,)
+        The included points in grid order (rows of cells, each row's cells from west to
+        east), each cell's points sorted by ``x``: every grid row is sorted by ``x``.
+    ranges : ndarray of int64, shape (N, RANGE_ROWS, 2)
+        For point ``i`` and each grid row ``k`` around it, ``order[first:last]`` with
+        ``(first, last) = ranges[i, k]`` holds every included point of that row within
+        ``radius`` of point ``i`` (and ``i`` itself, if it lies there); empty slices for
+        the rows beyond the grid and for points not included. Row ``k = 1`` is the
+        point's own grid row, ``k = 2`` the one north of it.
+    row_start : ndarray of int64, shape (grid rows + 1,)
+        Grid row ``r`` holds the slots ``row_start[r]:row_start[r + 1]`` of ``order``.
+    """
+    count = x.shape[0]
+    cell_start, order, origin_x, origin_y, size, columns, rows = build_cell_grid(
+        x, y, include, radius
+    )
+    cells = columns * rows
+    for cell in range(cells):
+        first = cell_start[cell]
+        last = cell_start[cell + 1]
+        if last - first > 1:
+            members = order[first:last].copy()
+            keys = np.empty(last - first)
+            for slot in range(last - first):
+                keys[slot] = x[members[slot]]
+            arranged = np.argsort(keys, kind="mergesort")
+            for slot in range(last - first):
+                order[first + slot] = members[arranged[slot]]
+    sorted_x = np.empty(order.shape[0])
+    for slot in range(order.shape[0]):
+        sorted_x[slot] = x[order[slot]]
+    ranges = np.zeros((count, RANGE_ROWS, 2), dtype=np.int64)
+    for index in range(count):
+        if not include[index]:
+            continue
+        column = min(columns - 1, int((x[index] - origin_x) / size))
+        row = min(rows - 1, int((y[index] - origin_y) / size))
+        for offset in range(RANGE_ROWS):
+            near_row = row - 1 + offset
+            if near_row < 0 or near_row >= rows:
+                continue
+            low = cell_start[near_row * columns + max(0, column - 1)]
+            high = cell_start[near_row * columns + min(columns, column + 2)]
+            # the chord of the search circle across this row of cells
+            bottom = origin_y + near_row * size
+            gap = max(0.0, bottom - y[index], y[index] - (bottom + size))
+            if gap > radius:
+                continue
+            half_width = math.sqrt(radius * radius - gap * gap)
+            first = low + np.searchsorted(sorted_x[low:high], x[index] - half_width, "left")
+            last = low + np.searchsorted(sorted_x[low:high], x[index] + half_width, "right")
+            ranges[index, offset, 0] = first
+            ranges[index, offset, 1] = last
+    row_start = np.empty(rows + 1, dtype=np.int64)
+    for row in range(rows + 1):
+        row_start[row] = cell_start[row * columns]
+    return order, ranges, row_start
 
 
 @njit(cache=True)

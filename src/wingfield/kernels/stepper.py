@@ -34,7 +34,7 @@ from wingfield.angles import wrap_angle
 from wingfield.fields._vectors import FloatArray
 from wingfield.guidance import GuidanceParams
 from wingfield.kernels import _step
-from wingfield.kernels._pair import bank_tangent, small_sin_cos_sinc, wrap_scalar
+from wingfield.kernels._pair import bank_tangent, guided_pair, small_sin_cos_sinc, wrap_scalar
 from wingfield.kernels._step import (
     M_BANK,
     M_FORCE_EAST,
@@ -46,10 +46,17 @@ from wingfield.kernels._step import (
     arrival,
     attraction_force,
     bank_from_force,
+    repulsion_range,
     segment_distance,
 )
 from wingfield.kernels.cutoff import cutoff_radius
-from wingfield.kernels.neighbours import CellGrid, build_cell_grid
+from wingfield.kernels.neighbours import (
+    RANGE_ROWS,
+    CellGrid,
+    NeighbourRanges,
+    build_cell_grid,
+    build_neighbour_ranges,
+)
 from wingfield.models.fixed_wing import FixedWingParams, roll_transition_matrix
 from wingfield.sim.scenario import Scenario
 from wingfield.sim.trajectory import Trajectory
@@ -118,6 +125,36 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
 
 #: Agents per block of the parallel step (the model step vectorises across a block).
 _BLOCK = 256
+#: The parameter columns that enter the pair force.
+_REPULSION_COLUMNS = [
+    _step.P_REPEL,
+    _step.P_K_REP0,
+    _step.P_GAMMA,
+    _step.P_GRADIENT,
+    _step.P_BAND,
+    _step.P_REFERENCE_RADIUS,
+]
+#: An empty cell table, for agent_force when it is given no bodies.
+_NO_CELLS = np.zeros(2, dtype=np.int64)
+#: The skin of the neighbour ranges, in steps of the fastest agent: they are rebuilt
+#: once some agent has moved half of it, so about every ``_SKIN_STEPS / 2`` steps.
+_SKIN_STEPS = 20
+
+
+@njit(cache=True)
+def _largest_displacement_squared(
+    position: FloatArray, reference: FloatArray, active: BoolArray
+) -> float:
+    """``max |position - reference|^2`` over the active agents [m^2] (0 if none)."""
+    largest = 0.0
+    for agent in range(position.shape[0]):
+        if active[agent]:
+            dx = position[agent, 0] - reference[agent, 0]
+            dy = position[agent, 1] - reference[agent, 1]
+            largest = max(largest, dx * dx + dy * dy)
+    return largest
+
+
 #: Partners recorded per agent per step by the separation check (more are counted).
 _PARTNERS = 8
 
@@ -208,13 +245,17 @@ def _advance_block(
                 course[agent] = wrap_scalar(heading[slot])
                 bank[agent] = phi[slot]
                 roll_rate[agent] = rate[slot]
+                # the rotated heading's cosine and sine: cos(course) to a few ulps
+                velocity[agent, 0] = airspeed[agent] * cos_heading[slot]
+                velocity[agent, 1] = airspeed[agent] * sin_heading[slot]
     for slot in range(size):
         agent = first + slot
         arrived[agent] = False
         entry[agent] = 0.0
         if active[agent]:
-            velocity[agent, 0] = airspeed[agent] * math.cos(course[agent])
-            velocity[agent, 1] = airspeed[agent] * math.sin(course[agent])
+            if not polynomial:
+                velocity[agent, 0] = airspeed[agent] * math.cos(course[agent])
+                velocity[agent, 1] = airspeed[agent] * math.sin(course[agent])
             reached, fraction = arrival(
                 old_x[slot], old_y[slot], position[agent, 0], position[agent, 1],
                 goal[agent, 0], goal[agent, 1], goal_radius[agent],
@@ -316,6 +357,12 @@ def _swarm_step_source(
     cell_size: float,
     columns: int,
     rows: int,
+    use_ranges: bool,
+    ranges: IntArray,
+    symmetric: bool,
+    row_start: IntArray,
+    bodies: FloatArray,
+    pair_sums: FloatArray,
     transition: FloatArray,
     substeps: int,
     substep: float,
@@ -343,19 +390,34 @@ def _swarm_step_source(
 ) -> None:
     """One whole step: every command from one snapshot, then every agent moves.
 
-    The snapshot of the flying agents is gathered into grid order first (so that each
-    agent's neighbours are contiguous), the commands follow in parallel over agents,
-    then the model in parallel over blocks. With ``check``, the separation over the
+    The snapshot of the bodies ``order`` is gathered first, into ``bodies``: in the
+    order of the cell grid (``use_grid``: each agent visits its 3 x 3 cells, contiguous
+    row by row), or of :func:`~wingfield.kernels.neighbours.build_neighbour_ranges`
+    (``use_ranges``: each agent visits the slots ``ranges[agent]``), or every flying
+    agent (neither: the exact law). The commands follow in parallel over agents, then the
+    model in parallel over blocks.
+
+    With ``symmetric`` (ranges, and every agent with the same radius and repulsion
+    parameters), each pair within the cutoff is evaluated once: the force on the body
+    in the later slot is minus the force on the earlier one (the guided Cauchy pair is
+    odd under swapping the two: ``rel_pos`` and ``rel_vel`` change sign, ``xi`` and the
+    tie-break shift do not). The sums go to ``pair_sums`` (2, N) by slot, grid row by
+    grid row: first the even rows, each with the pairs inside it and with the row north
+    of it, then the odd rows. Rows of one phase write to disjoint slots, and each row is
+    summed in slot order by one thread, so the result does not depend on the number of
+    threads. With ``check``, the separation over the
     *previous* step (from ``previous_position`` to ``current_position``) is scanned in
     the same pass as the commands.
     """
     included = order.shape[0]
-    body_x = np.empty(included)
-    body_y = np.empty(included)
-    body_vx = np.empty(included)
-    body_vy = np.empty(included)
-    body_radius = np.empty(included)
-    body_cutoff_squared = np.empty(included)
+    # the snapshot goes into the caller's buffer (6, N): no allocation per step
+    # (whole rows: contiguous arrays, which keeps the pair loops vectorised)
+    body_x = bodies[0]
+    body_y = bodies[1]
+    body_vx = bodies[2]
+    body_vy = bodies[3]
+    body_radius = bodies[4]
+    body_cutoff_squared = bodies[5]
     for slot in range(included):
         other = order[slot]
         body_x[slot] = position[other, 0]
@@ -363,8 +425,74 @@ def _swarm_step_source(
         body_vx[slot] = velocity[other, 0]
         body_vy[slot] = velocity[other, 1]
         body_radius[slot] = agent_radius[other]
-        body_cutoff_squared[slot] = agent_cutoff_squared[other]
+        # agents that arrived since the ranges were built are no longer seen
+        body_cutoff_squared[slot] = agent_cutoff_squared[other] if active[other] else -1.0
     count = position.shape[0]
+    sum_x = pair_sums[0]
+    sum_y = pair_sums[1]
+    slot_of = np.empty(count if symmetric else 0, dtype=np.int64)
+    if symmetric and included > 0:
+        for slot in range(included):
+            slot_of[order[slot]] = slot
+            sum_x[slot] = 0.0
+            sum_y[slot] = 0.0
+        shared = params[order[0]]
+        k_rep0 = shared[_step.P_K_REP0]
+        gamma = shared[_step.P_GAMMA]
+        gradient = shared[_step.P_GRADIENT] != 0.0
+        band = shared[_step.P_BAND]
+        reference = shared[_step.P_REFERENCE_RADIUS]
+        grid_rows = row_start.shape[0] - 1
+        for phase in range(2):
+            for pair_of_rows in prange((grid_rows - phase + 1) // 2):
+                grid_row = phase + 2 * pair_of_rows
+                # the pair forces of one agent, then subtracted from the bodies: two
+                # loops, because a loop that both sums and scatters does not vectorise
+                scratch_x = np.empty(included)
+                scratch_y = np.empty(included)
+                for slot in range(row_start[grid_row], row_start[grid_row + 1]):
+                    agent = order[slot]
+                    own_x = body_x[slot]
+                    own_y = body_y[slot]
+                    own_vx = body_vx[slot]
+                    own_vy = body_vy[slot]
+                    own_cutoff_squared = body_cutoff_squared[slot]
+                    push_x = 0.0
+                    push_y = 0.0
+                    # the later slots of the own row, then the row to the north
+                    for near_row in range(1, 3):
+                        first = ranges[agent, near_row, 0]
+                        if near_row == 1:
+                            first = max(first, slot + 1)
+                        last = max(first, ranges[agent, near_row, 1])
+                        other_x = body_x[first:last]
+                        other_y = body_y[first:last]
+                        other_vx = body_vx[first:last]
+                        other_vy = body_vy[first:last]
+                        other_radius = body_radius[first:last]
+                        other_cutoff_squared = body_cutoff_squared[first:last]
+                        for index in range(last - first):
+                            dx = own_x - other_x[index]
+                            dy = own_y - other_y[index]
+                            fx, fy = guided_pair(
+                                dx, dy, own_vx - other_vx[index], own_vy - other_vy[index],
+                                other_radius[index], k_rep0, gamma, gradient, band, reference,
+                            )  # fmt: skip
+                            distance_squared = dx * dx + dy * dy
+                            near = (distance_squared <= other_cutoff_squared[index]) & (
+                                distance_squared <= own_cutoff_squared
+                            )
+                            fx = fx if near else 0.0
+                            fy = fy if near else 0.0
+                            push_x += fx
+                            push_y += fy
+                            scratch_x[index] = fx
+                            scratch_y[index] = fy
+                        for index in range(last - first):
+                            sum_x[first + index] -= scratch_x[index]
+                            sum_y[first + index] -= scratch_y[index]
+                    sum_x[slot] += push_x
+                    sum_y[slot] += push_y
     for agent in prange(count):
         command[agent] = 0.0
         if check:
@@ -379,14 +507,34 @@ def _swarm_step_source(
                     closest_ratio,
                 )  # fmt: skip
         if active[agent]:
+            # with ranges, agent_force sees no bodies (attraction and obstacles only)
+            seen = 0 if use_ranges else included
             force_x, force_y = agent_force(
                 position[agent, 0], position[agent, 1], velocity[agent, 0],
-                velocity[agent, 1], goal[agent, 0], goal[agent, 1], params[agent], body_x,
-                body_y, body_vx, body_vy, body_radius, body_cutoff_squared,
-                obstacle_position, obstacle_velocity, obstacle_radius,
-                obstacle_cutoff_squared, use_grid, cell_start, origin_x, origin_y,
-                cell_size, columns, rows,
+                velocity[agent, 1], goal[agent, 0], goal[agent, 1], params[agent],
+                body_x[:seen], body_y[:seen], body_vx[:seen], body_vy[:seen],
+                body_radius[:seen], body_cutoff_squared[:seen], obstacle_position,
+                obstacle_velocity, obstacle_radius, obstacle_cutoff_squared, use_grid,
+                cell_start, origin_x, origin_y, cell_size, columns, rows,
             )  # fmt: skip
+            row = params[agent]
+            if symmetric and row[_step.P_REPEL] != 0.0:
+                force_x += sum_x[slot_of[agent]]
+                force_y += sum_y[slot_of[agent]]
+            elif use_ranges and row[_step.P_REPEL] != 0.0:
+                for near_row in range(ranges.shape[1]):
+                    first = ranges[agent, near_row, 0]
+                    last = ranges[agent, near_row, 1]
+                    push_x, push_y = repulsion_range(
+                        position[agent, 0], position[agent, 1], velocity[agent, 0],
+                        velocity[agent, 1], body_x[first:last], body_y[first:last],
+                        body_vx[first:last], body_vy[first:last], body_radius[first:last],
+                        body_cutoff_squared[first:last], row[_step.P_K_REP0],
+                        row[_step.P_GAMMA], row[_step.P_GRADIENT] != 0.0, row[_step.P_BAND],
+                        row[_step.P_REFERENCE_RADIUS],
+                    )  # fmt: skip
+                    force_x += push_x
+                    force_y += push_y
             pull_x, pull_y = attraction_force(
                 position[agent, 0], position[agent, 1], goal[agent, 0], goal[agent, 1],
                 params[agent],
@@ -416,6 +564,12 @@ _swarm_step_parallel = njit(cache=True, parallel=True, fastmath=_REASSOCIATE)(_s
 _swarm_step_serial = njit(cache=True, fastmath=_REASSOCIATE)(_swarm_step_source)
 #: Swarms smaller than this step without threads.
 PARALLEL_FROM = 2 * _BLOCK
+#: Swarms from this size on search neighbour ranges rather than the grid every step.
+RANGES_FROM = PARALLEL_FROM
+#: Placeholders: no ranges, and no grid.
+_NO_RANGES = np.zeros((0, RANGE_ROWS, 2), dtype=np.int64)
+_NO_ROWS = np.zeros(1, dtype=np.int64)
+_NO_GRID: CellGrid = (_NO_CELLS, np.zeros(0, dtype=np.int64), 0.0, 0.0, 1.0, 1, 1)
 
 
 @njit(cache=True, parallel=True)
@@ -548,6 +702,25 @@ class CompiledSwarm:
         reach = float(np.max(self.agent_radius)) + 2.0 * float(np.max(self.airspeed)) * dt
         self.violation_reach = reach
         self.cell_size = max(reach, float(np.max(self.agent_cutoff)) if self.use_grid else 0.0)
+        #: With a cutoff and at least ``RANGES_FROM`` agents, each agent's candidates
+        #: come from neighbour ranges built with the cutoff plus this skin [m], rebuilt
+        #: once an agent has moved half of it; smaller swarms search the cell grid every
+        #: step, which sums the forces in agent order, as :func:`simulate` does.
+        self.use_ranges = self.use_grid and n_agents >= RANGES_FROM
+        self.range_skin = _SKIN_STEPS * float(np.max(self.airspeed, initial=0.0)) * dt
+        self.range_builds = 0
+        self._ranges: NeighbourRanges | None = None
+        self._bodies_buffer = np.empty((6, n_agents))
+        self._pair_sums = np.empty((2, n_agents))
+        #: Every agent has the same radius and repulsion parameters: with ranges, each
+        #: pair is then evaluated once (the pair force is odd, see the step kernel).
+        repulsion = self.params[:, _REPULSION_COLUMNS]
+        self.uniform = bool(
+            n_agents > 0
+            and np.all(self.agent_radius == self.agent_radius[0])
+            and np.all(repulsion == repulsion[0])
+        )
+        self._range_reference = self.position.copy()
         self.count_violations = count_violations
         self.violated_pairs: set[tuple[int, int]] = set()
         self.min_separation_ratio = math.inf
@@ -591,6 +764,30 @@ class CompiledSwarm:
             self.violation_reach,
         )
 
+    def _neighbour_ranges(self) -> NeighbourRanges:
+        """The bodies' order and each agent's candidate ranges for this step.
+
+        The ranges of :func:`build_neighbour_ranges` (radius: the widest cutoff plus the
+        skin), rebuilt when an agent has moved half the skin since the last build: until
+        then every body within the cutoff is still in its agent's ranges.
+        """
+        stale = self._ranges is None or (
+            4.0 * _largest_displacement_squared(self.position, self._range_reference, self.active)
+            > self.range_skin**2
+        )
+        if stale:
+            radius = math.sqrt(float(np.max(self.agent_cutoff_squared))) + self.range_skin
+            self._ranges = build_neighbour_ranges(
+                np.ascontiguousarray(self.position[:, 0]),
+                np.ascontiguousarray(self.position[:, 1]),
+                self.active,
+                max(radius, self.violation_reach),
+            )
+            self._range_reference = self.position.copy()
+            self.range_builds += 1
+        assert self._ranges is not None
+        return self._ranges
+
     def _collect(self, previous_active: BoolArray) -> None:
         counts = self._partner_count
         for agent in np.flatnonzero(counts):
@@ -609,12 +806,19 @@ class CompiledSwarm:
         """Advance every flying agent by one ``dt``."""
         step = self.steps_done
         obstacles = np.ascontiguousarray(self.obstacle_position(step))
-        grid = build_cell_grid(
-            np.ascontiguousarray(self.position[:, 0]),
-            np.ascontiguousarray(self.position[:, 1]),
-            self.active,
-            self.cell_size,
-        )
+        if self.use_ranges:
+            grid = _NO_GRID
+            order, ranges, row_start = self._neighbour_ranges()
+            cell_start, _, origin_x, origin_y, cell_size, columns, rows = grid
+        else:
+            grid = build_cell_grid(
+                np.ascontiguousarray(self.position[:, 0]),
+                np.ascontiguousarray(self.position[:, 1]),
+                self.active,
+                self.cell_size,
+            )
+            cell_start, order, origin_x, origin_y, cell_size, columns, rows = grid
+            ranges, row_start = _NO_RANGES, _NO_ROWS
         check = self.count_violations and self._previous is not None
         if check:
             assert self._previous is not None and self._previous_active is not None
@@ -625,8 +829,9 @@ class CompiledSwarm:
             previous, previous_active = self.position, self.active
             check_grid = grid
             previous_obstacles = obstacles
-        current = self.position.copy()
-        current_active = self.active.copy()
+        # the positions and flags after this step, kept for the next step's check
+        current = self.position.copy() if self.count_violations else self.position
+        current_active = self.active.copy() if self.count_violations else self.active
         kernel = _swarm_step_parallel if self.n_agents >= PARALLEL_FROM else _swarm_step_serial
         kernel(
             self.position,
@@ -645,8 +850,20 @@ class CompiledSwarm:
             self.obstacle_velocity,
             self.obstacle_radius,
             self.obstacle_cutoff_squared,
-            self.use_grid,
-            *grid,
+            self.use_grid and not self.use_ranges,
+            cell_start,
+            order,
+            origin_x,
+            origin_y,
+            cell_size,
+            columns,
+            rows,
+            self.use_ranges,
+            ranges,
+            self.use_ranges and self.uniform,
+            row_start,
+            self._bodies_buffer,
+            self._pair_sums,
             self.transition,
             self.substeps,
             self.substep,
