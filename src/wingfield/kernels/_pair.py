@@ -1,16 +1,20 @@
 """Compiled scalar building blocks: the Cauchy force of one pair, with and without guidance.
 
-These mirror :func:`wingfield.fields.cauchy_force` and the pair part of
-:func:`wingfield.guidance.repulsive_force` operation for operation, on scalars, so that
-the batched kernels built on them agree with the numpy functions to rounding. Three
-deliberate differences, all at the level of an ulp or so:
+These give :func:`wingfield.fields.cauchy_force` and the pair part of
+:func:`wingfield.guidance.repulsive_force` on scalars, so that the batched kernels built
+on them agree with the numpy functions to rounding (about 1e-14 relative). The formulas
+are the same; the arithmetic is rearranged for speed (:func:`unit_pair`):
 
-- the frame's trigonometry comes from the relative velocity directly,
-  ``cos(theta) = v_x / |v|``, not ``cos(atan2(v_y, v_x))``;
-- lengths are ``sqrt(x^2 + y^2)`` rather than ``hypot`` (overflow above 1e154 m gives a
-  zero force, as the numpy field does far away);
-- ``sin(pi xi / 2)`` is its Taylor polynomial to degree 21 on ``xi`` in [-1, 1]
-  (maximum error 2.2e-16, measured against ``numpy.sin``).
+- no frame is built: ``X`` and ``Y`` enter only through ``rel_pos . rel_vel`` and
+  ``rel_pos x rel_vel``, so a pair costs one square root and two divisions (the frame's
+  ``cos(theta) = v_x / |v|``, ``1 / |rel_pos|``, ``1 / a``, ``1 / b`` and ``1 / u``
+  cost two and five);
+- positions are taken in units of ``b`` (the field is scale-free), so ``1 / b`` is one
+  factor that batched kernels compute once per body;
+- ``sin(pi xi / 2)`` is a minimax polynomial of degree 15 (:func:`closing_sine`,
+  maximum error 4.4e-16 measured against ``numpy.sin``);
+- overflow far away (the squared lengths above 1.8e308) gives a zero force, as the numpy
+  field does.
 
 The code is written without data-dependent branches (selects only) so that the
 compiler can vectorise loops over bodies.
@@ -24,10 +28,30 @@ from numba import njit
 
 from wingfield.fields.cauchy import MAJOR_AXIS_OFFSET
 
-__all__ = ["cauchy_pair", "guided_pair", "half_pi_sine", "wrap_scalar"]
+__all__ = [
+    "cauchy_pair",
+    "closing_sine",
+    "finite_or_zero",
+    "guided_pair",
+    "half_pi_sine",
+    "tie_break_position",
+    "unit_pair",
+    "wrap_scalar",
+]
 
 _TWO_PI = 2.0 * math.pi
 _LARGEST = 1.7976931348623157e308
+_SMALLEST_NORMAL = 2.2250738585072014e-308
+# sin(pi x / 2) ~ x (C1 + C3 x^2 + ... + C15 x^14): minimax on [-1, 1] (Remez's
+# exchange in 40-digit arithmetic: error 1.8e-16; in float64, 4.4e-16 against numpy.sin)
+_C1 = 1.5707963267948937
+_C3 = -0.6459640975061229
+_C5 = 0.07969262624460043
+_C7 = -0.004681754126291477
+_C9 = 0.00016044115696306867
+_C11 = -3.598794214451225e-06
+_C13 = 5.687218760673206e-08
+_C15 = -6.420160005738441e-10
 # Taylor coefficients of sin(pi x / 2) in odd powers of x: (-1)^n (pi/2)^(2n+1) / (2n+1)!
 _S1 = 1.5707963267948966
 _S3 = -0.6459640975062462
@@ -60,6 +84,89 @@ def half_pi_sine(x: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def closing_sine(xi: float) -> float:
+    """``sin(pi xi / 2)`` for ``xi`` in [-1, 1], a minimax polynomial of degree 15.
+
+    Maximum error 4.4e-16 on [-1, 1] (measured against ``numpy.sin`` on 2e6 points; the
+    polynomial itself is within 1.8e-16 of the sine). Two terms shorter than the Taylor
+    polynomial of :func:`half_pi_sine` for the same accuracy.
+    """
+    x2 = xi * xi
+    poly = _C13 + x2 * _C15
+    poly = _C11 + x2 * poly
+    poly = _C9 + x2 * poly
+    poly = _C7 + x2 * poly
+    poly = _C5 + x2 * poly
+    poly = _C3 + x2 * poly
+    poly = _C1 + x2 * poly
+    return xi * poly
+
+
+@njit(cache=True, inline="always")
+def finite_or_zero(value: float) -> float:
+    """``value``, or 0 where it overflowed (infinite or NaN): only far beyond any body."""
+    return value if abs(value) <= _LARGEST else 0.0
+
+
+@njit(cache=True, inline="always")
+def unit_pair(
+    qx: float, qy: float, ux: float, uy: float, k_rep0: float, gamma: float, gradient: bool
+) -> tuple[float, float]:
+    """``b`` times the Cauchy force, for the relative position ``q = rel_pos / b``.
+
+    ``(ux, uy)`` is any vector along the relative velocity (the relative velocity
+    itself, or its unit vector); ``(0, 0)`` means ``rel_vel = 0``. The force of a body of
+    semi-minor axis ``b`` is the result times ``1 / b`` (the field is scale-free:
+    ``F(p, v, b) = F(p / b, v, 1) / b``), which the caller applies, followed by
+    :func:`finite_or_zero`.
+
+    No frame is built: with ``dot = q . u`` and ``cross = q_x u_y - q_y u_x`` (``X`` and
+    ``Y`` times ``|u|``), ``m = 1.734 + xi`` and ``s = m^2 |u|^2`` (``(a / b)^2 |u|^2``),
+
+    .. code-block:: text
+
+        xi = -dot / sqrt(|q|^2 |u|^2)
+        u_field = 1 + Gamma q2 = D / s,        D = s + Gamma (dot^2 + m^2 cross^2)
+        F b = 2 k_rep s / D^2 (dot u_x + m^2 cross u_y,  dot u_y - m^2 cross u_x)
+
+    (the gradient form; the paper form negates both and the sign of the ``cross u_x``
+    term). One square root and two divisions, against two and six with the frame.
+    Degenerate cases as :func:`wingfield.fields.cauchy_force`: ``rel_vel = 0`` lays the
+    major axis along the line of centres toward the body (``u = -q``) with ``xi = 0``;
+    ``rel_pos = 0`` gives exactly 0. Where ``|q|^2 |u|^2`` is not a normal float (above
+    1.8e308 or below 2.2e-308), ``xi`` is taken as 0: the force there is zero or below
+    ``1e-150 / b`` anyway, unless ``|u|`` itself is below 1e-150 m/s.
+    """
+    speed_squared = ux * ux + uy * uy
+    moving = speed_squared > 0.0
+    # rel_vel = 0: the major axis along the line of centres, toward the body
+    wx = ux if moving else -qx
+    wy = uy if moving else -qy
+    distance_squared = qx * qx + qy * qy
+    length_squared = speed_squared if moving else distance_squared
+    dot = qx * wx + qy * wy
+    cross = qx * wy - qy * wx
+    product = distance_squared * length_squared
+    valid = moving & (product >= _SMALLEST_NORMAL) & (product <= _LARGEST)
+    xi = -dot / math.sqrt(product if valid else 1.0)
+    xi = min(1.0, max(-1.0, xi)) if valid else 0.0
+    k_rep = k_rep0 * (closing_sine(xi) + 1.0)
+    m = MAJOR_AXIS_OFFSET + xi
+    m_squared = m * m
+    stretch = m_squared * length_squared
+    denominator = stretch + gamma * (dot * dot + m_squared * (cross * cross))
+    # both zero: stretch = 0 and dot = cross = 0, so the force is exactly 0
+    inverse = 1.0 / (denominator if denominator > 0.0 else 1.0)
+    amplitude = 2.0 * k_rep * (stretch * inverse) * inverse
+    across = m_squared * cross
+    # gradient: (+, -); paper: (-, +) on the x term and the cross u_x term
+    sign = 1.0 if gradient else -1.0
+    force_x = sign * amplitude * (dot * wx + across * wy)
+    force_y = sign * amplitude * (dot * wy - sign * across * wx)
+    return force_x, force_y
+
+
+@njit(cache=True, inline="always")
 def _cauchy_core(
     px: float,
     py: float,
@@ -71,33 +178,17 @@ def _cauchy_core(
     gamma: float,
     gradient: bool,
 ) -> tuple[float, float]:
-    distance = math.sqrt(px * px + py * py)
-    apart = distance > 0.0
-    inverse_distance = 1.0 / (distance if apart else 1.0)
-    # rel_vel = 0: the major axis along the line of centres, toward the body; both zero: 0
-    cos_theta = velocity_cos if moving else (-px * inverse_distance if apart else 1.0)
-    sin_theta = velocity_sin if moving else -py * inverse_distance
-    X = px * cos_theta + py * sin_theta
-    Y = px * sin_theta - py * cos_theta
-    xi = min(1.0, max(-1.0, -X * inverse_distance))
-    xi = xi if (moving & apart) else 0.0
-    k_rep = k_rep0 * (half_pi_sine(xi) + 1.0)
-    inverse_a = 1.0 / (b * (MAJOR_AXIS_OFFSET + xi))
     inverse_b = 1.0 / b
-    x_scaled = X * inverse_a
-    y_scaled = Y * inverse_b
-    inverse_u = 1.0 / (1.0 + gamma * (x_scaled * x_scaled + y_scaled * y_scaled))
-    amplitude = 2.0 * k_rep * inverse_u
-    along = x_scaled * inverse_u * inverse_a
-    across = y_scaled * inverse_u * inverse_b
-    # gradient: (+, -); paper: (-, +) on the x term and the Y cos term
-    sign = 1.0 if gradient else -1.0
-    force_x = sign * amplitude * (along * cos_theta + across * sin_theta)
-    force_y = sign * amplitude * (along * sin_theta - sign * across * cos_theta)
-    # only far beyond any body can the terms above overflow; the force there is zero
-    force_x = force_x if abs(force_x) <= _LARGEST else 0.0
-    force_y = force_y if abs(force_y) <= _LARGEST else 0.0
-    return force_x, force_y
+    force_x, force_y = unit_pair(
+        px * inverse_b,
+        py * inverse_b,
+        velocity_cos if moving else 0.0,
+        velocity_sin if moving else 0.0,
+        k_rep0,
+        gamma,
+        gradient,
+    )
+    return finite_or_zero(force_x * inverse_b), finite_or_zero(force_y * inverse_b)
 
 
 @njit(cache=True, inline="always")
@@ -116,12 +207,32 @@ def cauchy_pair(
     Scalar version of :func:`wingfield.fields.cauchy_force`, degenerate cases included
     (``rel_vel = 0``, ``rel_pos = 0``, both, and overflow far away).
     """
-    speed = math.sqrt(vx * vx + vy * vy)
-    moving = speed > 0.0
-    inverse_speed = 1.0 / (speed if moving else 1.0)
-    return _cauchy_core(
-        px, py, moving, vx * inverse_speed, vy * inverse_speed, b, k_rep0, gamma, gradient
-    )
+    inverse_b = 1.0 / b
+    force_x, force_y = unit_pair(px * inverse_b, py * inverse_b, vx, vy, k_rep0, gamma, gradient)
+    return finite_or_zero(force_x * inverse_b), finite_or_zero(force_y * inverse_b)
+
+
+@njit(cache=True, inline="always")
+def tie_break_position(
+    px: float, py: float, vx: float, vy: float, edge: float
+) -> tuple[float, float]:
+    """The position the head-on tie-break lets the field see, ``edge = band b`` [m].
+
+    A UAV closing (``rel_pos . rel_vel < 0``) with its lateral offset from the relative
+    velocity's line inside ``(-edge, edge)`` is seen at the band's right-hand edge;
+    anything else (``edge = 0`` included) is returned unchanged. Without branches.
+    """
+    speed_squared = vx * vx + vy * vy
+    moving = speed_squared > 0.0
+    inverse_speed = 1.0 / math.sqrt(speed_squared if moving else 1.0)
+    cos_v = vx * inverse_speed
+    sin_v = vy * inverse_speed
+    # closing (xi > 0) is rel_pos . rel_vel < 0, so no length is needed here
+    along = px * cos_v + py * sin_v
+    lateral = px * sin_v - py * cos_v
+    inside = moving & (along < 0.0) & (abs(lateral) < edge)
+    shift = edge - lateral if inside else 0.0
+    return px + shift * sin_v, py - shift * cos_v
 
 
 @njit(cache=True, inline="always")
@@ -144,23 +255,12 @@ def guided_pair(
     are applied as in the numpy guidance. The pair of a body with itself
     (``rel_pos = rel_vel = 0``) gives exactly zero.
     """
-    speed = math.sqrt(vx * vx + vy * vy)
-    moving = speed > 0.0
-    inverse_speed = 1.0 / (speed if moving else 1.0)
-    cos_v = vx * inverse_speed
-    sin_v = vy * inverse_speed
-    # the tie-break, without branches (band = 0 gives a zero shift); closing (xi > 0)
-    # is rel_pos . rel_vel < 0, so no length is needed here
-    along = px * cos_v + py * sin_v
-    lateral = px * sin_v - py * cos_v
-    edge = band * b
-    inside = moving & (along < 0.0) & (abs(lateral) < edge)
-    shift = edge - lateral if inside else 0.0
-    px = px + shift * sin_v
-    py = py - shift * cos_v
-    force_x, force_y = _cauchy_core(px, py, moving, cos_v, sin_v, b, k_rep0, gamma, gradient)
+    px, py = tie_break_position(px, py, vx, vy, band * b)
+    inverse_b = 1.0 / b
+    force_x, force_y = unit_pair(px * inverse_b, py * inverse_b, vx, vy, k_rep0, gamma, gradient)
     scale = max(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
-    return force_x * scale, force_y * scale
+    multiplier = inverse_b * scale
+    return finite_or_zero(force_x * multiplier), finite_or_zero(force_y * multiplier)
 
 
 @njit(cache=True, inline="always")

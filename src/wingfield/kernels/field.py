@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 
 from wingfield.fields._vectors import FloatArray, as_vectors
 from wingfield.fields.cauchy import DEFAULT_GAMMA, DEFAULT_K_REP0
-from wingfield.kernels._pair import cauchy_pair, guided_pair
+from wingfield.kernels._pair import cauchy_pair, finite_or_zero, tie_break_position, unit_pair
 
 __all__ = ["all_pairs_force", "cauchy_force_kernel", "compute_bound_probe"]
 
@@ -110,14 +110,17 @@ def _all_pairs(
     y: FloatArray,
     vx: FloatArray,
     vy: FloatArray,
-    radius: FloatArray,
+    inverse_radius: FloatArray,
+    multiplier: FloatArray,
+    edge: FloatArray,
     k_rep0: float,
     gamma: float,
     gradient: bool,
-    band: float,
-    reference_radius: float,
+    tie_break: bool,
 ) -> FloatArray:
-    # structure-of-arrays inputs (B, N) each, so that the inner loop loads contiguously
+    # structure-of-arrays inputs (B, N) each, so that the inner loop loads contiguously;
+    # per body: 1 / b, the force's factor (1 / b times the reference-radius scaling)
+    # and the tie-break's edge (band b), computed once instead of once per pair
     batches, agents = x.shape
     force = np.zeros((batches, agents, 2))
     for flat in prange(batches * agents):
@@ -127,29 +130,47 @@ def _all_pairs(
         ys = y[batch]
         vxs = vx[batch]
         vys = vy[batch]
-        bs = radius[batch]
+        inverse_b = inverse_radius[batch]
+        factor = multiplier[batch]
+        edges = edge[batch]
         own_x = xs[agent]
         own_y = ys[agent]
         own_vx = vxs[agent]
         own_vy = vys[agent]
         sum_x = 0.0
         sum_y = 0.0
-        for other in range(agents):
-            # the pair with itself gives exactly zero: no branch, so the loop vectorises
-            fx, fy = guided_pair(
-                own_x - xs[other],
-                own_y - ys[other],
-                own_vx - vxs[other],
-                own_vy - vys[other],
-                bs[other],
-                k_rep0,
-                gamma,
-                gradient,
-                band,
-                reference_radius,
-            )
-            sum_x += fx
-            sum_y += fy
+        # the pair with itself gives exactly zero: no branch, so the loops vectorise
+        if tie_break:
+            for other in range(agents):
+                rel_vx = own_vx - vxs[other]
+                rel_vy = own_vy - vys[other]
+                px, py = tie_break_position(
+                    own_x - xs[other], own_y - ys[other], rel_vx, rel_vy, edges[other]
+                )
+                fx, fy = unit_pair(
+                    px * inverse_b[other],
+                    py * inverse_b[other],
+                    rel_vx,
+                    rel_vy,
+                    k_rep0,
+                    gamma,
+                    gradient,
+                )
+                sum_x += finite_or_zero(fx * factor[other])
+                sum_y += finite_or_zero(fy * factor[other])
+        else:
+            for other in range(agents):
+                fx, fy = unit_pair(
+                    (own_x - xs[other]) * inverse_b[other],
+                    (own_y - ys[other]) * inverse_b[other],
+                    own_vx - vxs[other],
+                    own_vy - vys[other],
+                    k_rep0,
+                    gamma,
+                    gradient,
+                )
+                sum_x += finite_or_zero(fx * factor[other])
+                sum_y += finite_or_zero(fy * factor[other])
         force[batch, agent, 0] = sum_x
         force[batch, agent, 1] = sum_y
     return force
@@ -208,17 +229,20 @@ def all_pairs_force(
         raise ValueError(f"tie_break_band must be finite and >= 0, got {tie_break_band!r}")
     if not (math.isfinite(reference_radius) and reference_radius >= 0.0):
         raise ValueError(f"reference_radius must be finite and >= 0, got {reference_radius!r}")
+    inverse_radius = 1.0 / b
+    scaling = np.maximum(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
     force = _all_pairs(
         np.ascontiguousarray(pos3[..., 0]),
         np.ascontiguousarray(pos3[..., 1]),
         np.ascontiguousarray(vel3[..., 0]),
         np.ascontiguousarray(vel3[..., 1]),
-        b,
+        inverse_radius,
+        inverse_radius * scaling,
+        tie_break_band * b,
         float(k_rep0),
         float(gamma),
         gradient,
-        float(tie_break_band),
-        float(reference_radius),
+        tie_break_band > 0.0,
     )
     return force[0] if single else force
 
@@ -226,15 +250,22 @@ def all_pairs_force(
 @njit(cache=True, parallel=True, fastmath=_REASSOCIATE)
 def _probe(rows: int, columns: int, b: float, k_rep0: float, gamma: float) -> float:
     total = 0.0
+    inverse_b = 1.0 / b
     for row in prange(rows):
         x = 37.0 + 0.25 * row
         partial = 0.0
         for column in range(columns):
             # inputs made from the loop counters: no memory traffic at all
-            fx, fy = cauchy_pair(
-                x - 3.0 * column, 11.0 + column, 15.0 - 0.5 * column, -2.0, b, k_rep0, gamma, True
+            fx, fy = unit_pair(
+                (x - 3.0 * column) * inverse_b,
+                (11.0 + column) * inverse_b,
+                15.0 - 0.5 * column,
+                -2.0,
+                k_rep0,
+                gamma,
+                True,
             )
-            partial += fx + fy
+            partial += finite_or_zero(fx * inverse_b) + finite_or_zero(fy * inverse_b)
         total += partial
     return total
 
