@@ -148,21 +148,22 @@ def unit_pair(
     cross = qx * wy - qy * wx
     product = distance_squared * length_squared
     valid = moving & (product >= _SMALLEST_NORMAL) & (product <= _LARGEST)
-    xi = -dot / math.sqrt(product if valid else 1.0)
-    xi = min(1.0, max(-1.0, xi)) if valid else 0.0
-    k_rep = k_rep0 * (closing_sine(xi) + 1.0)
+    # |dot| <= sqrt(product) (Cauchy-Schwarz): |xi| exceeds 1 by rounding at most
+    xi = -dot / math.sqrt(product if valid else 1.0) if valid else 0.0
+    # gradient: (+, -); paper: (-, +) on the x term and the cross u_x term
+    sign = 1.0 if gradient else -1.0
+    gain = 2.0 * sign * k_rep0
     m = MAJOR_AXIS_OFFSET + xi
     m_squared = m * m
     stretch = m_squared * length_squared
     denominator = stretch + gamma * (dot * dot + m_squared * (cross * cross))
     # both zero: stretch = 0 and dot = cross = 0, so the force is exactly 0
     inverse = 1.0 / (denominator if denominator > 0.0 else 1.0)
-    amplitude = 2.0 * k_rep * (stretch * inverse) * inverse
+    # sign 2 k_rep s / D^2, k_rep = k_rep0 (1 + sin(pi xi / 2))
+    amplitude = (gain * closing_sine(xi) + gain) * (stretch * inverse) * inverse
     across = m_squared * cross
-    # gradient: (+, -); paper: (-, +) on the x term and the cross u_x term
-    sign = 1.0 if gradient else -1.0
-    force_x = sign * amplitude * (dot * wx + across * wy)
-    force_y = sign * amplitude * (dot * wy - sign * across * wx)
+    force_x = amplitude * (dot * wx + across * wy)
+    force_y = amplitude * (dot * wy - sign * across * wx)
     return force_x, force_y
 
 
