@@ -126,6 +126,80 @@ def test_all_pairs_force_equals_the_guidance_repulsion(tie_break: bool) -> None:
     np.testing.assert_allclose(single, plain, rtol=1e-10, atol=1e-12)
 
 
+def test_cauchy_force_kernel_over_wide_magnitudes() -> None:
+    # distances from micrometres to 1e5 km, speeds from 1e-8 to 1e6 m/s, b from 1 cm to 10 km
+    rng = np.random.default_rng(12)
+    count = 20000
+    rel_pos = rng.normal(0.0, 1.0, (count, 2)) * 10.0 ** rng.uniform(-6.0, 8.0, (count, 1))
+    rel_vel = rng.normal(0.0, 1.0, (count, 2)) * 10.0 ** rng.uniform(-8.0, 6.0, (count, 1))
+    b = 10.0 ** rng.uniform(-2.0, 4.0, count)
+    for form in ("gradient", "paper"):
+        expected = cauchy_force(rel_pos, rel_vel, b, form=form)  # type: ignore[arg-type]
+        got = kernels_field.cauchy_force_kernel(rel_pos, rel_vel, b, form=form)
+        assert np.all(np.isfinite(got))
+        assert np.max(np.abs(got - expected) / np.maximum(1.0, np.abs(expected))) < 1e-9
+
+
+def test_cauchy_force_kernel_degenerate_cases_exactly() -> None:
+    rel_pos = np.array([[0.0, 0.0], [0.0, 0.0], [40.0, -30.0], [-50.0, 0.0], [3e200, 1e200]])
+    rel_vel = np.array([[0.0, 0.0], [12.0, -5.0], [0.0, 0.0], [-15.0, 0.0], [15.0, 0.0]])
+    got = kernels_field.cauchy_force_kernel(rel_pos, rel_vel, 30.0)
+    # both zero and coincident: exactly zero; far away: zero, as the numpy field
+    assert np.all(got[[0, 1, 4]] == 0.0)
+    # rel_vel = 0: straight away from the body (along rel_pos), with xi = 0 (k_rep = k_rep0)
+    expected = cauchy_force(rel_pos[2], rel_vel[2], 30.0)
+    np.testing.assert_allclose(got[2], expected, rtol=1e-13)
+    assert abs(got[2, 0] * rel_pos[2, 1] - got[2, 1] * rel_pos[2, 0]) < 1e-12
+    assert got[2] @ rel_pos[2] > 0.0
+    # flying straight away (xi = -1): k_rep = 0 up to the polynomial's rounding
+    assert np.max(np.abs(got[3])) < 1e-13
+
+
+def test_closing_sine_is_within_1e15_of_the_sine() -> None:
+    pair = pytest.importorskip("wingfield.kernels._pair")
+    xi = np.linspace(-1.0, 1.0, 20001)
+    got = np.array([pair.closing_sine(value) for value in xi])
+    assert np.max(np.abs(got - np.sin(0.5 * np.pi * xi))) < 1e-15
+    assert pair.closing_sine(0.0) == 0.0
+    assert got[0] == -got[-1]
+
+
+def _degenerate_swarm() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(13)
+    position = rng.uniform(-200.0, 200.0, (12, 2))
+    velocity = rng.normal(0.0, 15.0, (12, 2))
+    radius = rng.uniform(10.0, 90.0, 12)
+    position[1], velocity[1] = position[0], velocity[0]  # a duplicate: both zero
+    position[2] = position[0]  # coincident, different velocity
+    velocity[3] = velocity[0]  # same velocity: rel_vel = 0
+    position[4] = [3e200, -1e200]  # far away: overflow
+    position[5] = position[6] + 80.0 * velocity[6] / np.linalg.norm(velocity[6])
+    velocity[5] = 2.0 * velocity[6]  # 5 flies straight away from 6 (xi = -1)
+    return position, velocity, radius
+
+
+@pytest.mark.parametrize("form", ["gradient", "paper"])
+@pytest.mark.parametrize("tie_break", [False, True])
+def test_all_pairs_force_degenerate_swarm(form: str, tie_break: bool) -> None:
+    position, velocity, radius = _degenerate_swarm()
+    params = GuidanceParams(head_on_tie_break=tie_break, form=form)
+    expected = _guidance_repulsion(position, velocity, radius, params)
+    got = kernels_field.all_pairs_force(
+        position,
+        velocity,
+        radius,
+        form=form,
+        tie_break_band=params.tie_break_band if tie_break else 0.0,
+        reference_radius=params.reference_radius,
+    )
+    assert np.all(np.isfinite(got))
+    assert np.max(np.abs(got - expected) / np.maximum(1.0, np.abs(expected))) < 1e-9
+    assert np.all(got[4] == 0.0)  # nothing reaches the far body
+    # a duplicate body adds exactly nothing to its twin's sum
+    pair = kernels_field.all_pairs_force(position[:2], velocity[:2], radius[:2], form=form)
+    assert np.all(pair == 0.0)
+
+
 def test_compute_bound_probe_returns_a_finite_checksum() -> None:
     first = kernels_field.compute_bound_probe(20, 30)
     assert math.isfinite(first) and first != 0.0

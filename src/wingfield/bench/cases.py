@@ -90,8 +90,10 @@ def allpairs(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
     """
     position, velocity, radius = _random_swarm(n_agents)
     pairs = n_agents * (n_agents - 1)
-    # short calls: many repetitions, the best kept (the machine may be shared)
-    repeats = 5 if quick else (30 if n_agents <= 2000 else 5)
+    # short calls: many repetitions (about 2e8 pairs in all, 200 calls at N = 1000), the
+    # best kept: on a shared machine the compiled calls of a few milliseconds are often
+    # slowed by other work, and the best of many is the stable figure
+    repeats = 5 if quick else max(5, min(200, int(2e8 / pairs)))
     if engine == "kernel":
         from wingfield.kernels.field import all_pairs_force
 
@@ -117,7 +119,7 @@ def allpairs(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
             return total
 
         compile_s = None
-        seconds = _best_time(run, 1 if n_agents > 2000 else repeats)
+        seconds = _best_time(run, 1 if n_agents > 2000 else min(repeats, 5))
     elif engine == "probe":
         from wingfield.kernels.field import compute_bound_probe
 
