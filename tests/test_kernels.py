@@ -200,6 +200,24 @@ def test_all_pairs_force_degenerate_swarm(form: str, tie_break: bool) -> None:
     assert np.all(pair == 0.0)
 
 
+@pytest.mark.parametrize(("gamma", "smallest_b"), [(0.0, 10.0), (1e-12, 10.0), (0.34, 2.5e-308)])
+def test_all_pairs_force_with_extreme_parameters(gamma: float, smallest_b: float) -> None:
+    # gamma near 0 (the field grows with distance), or a body of b = 2.5e-308 m with
+    # another as far from it (its force overflows, as in the numpy field): the loop that
+    # checks every pair for overflow; the results are the numpy field's
+    position, velocity, radius = _degenerate_swarm()
+    position[4] = [900.0, -400.0]
+    radius[7] = smallest_b
+    position[7], position[8] = [0.0, 0.0], [smallest_b, 0.0]
+    expected = cauchy_force(
+        position[:, None] - position[None], velocity[:, None] - velocity[None],
+        radius[None, :], gamma=gamma,
+    ).sum(axis=1)  # fmt: skip
+    got = kernels_field.all_pairs_force(position, velocity, radius, gamma=gamma)
+    assert np.all(np.isfinite(got))
+    assert np.max(np.abs(got - expected) / np.maximum(1.0, np.abs(expected))) < 1e-9
+
+
 def test_compute_bound_probe_returns_a_finite_checksum() -> None:
     first = kernels_field.compute_bound_probe(20, 30)
     assert math.isfinite(first) and first != 0.0

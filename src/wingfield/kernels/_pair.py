@@ -42,6 +42,8 @@ __all__ = [
 _TWO_PI = 2.0 * math.pi
 _LARGEST = 1.7976931348623157e308
 _SMALLEST_NORMAL = 2.2250738585072014e-308
+#: Beyond this denominator the pair's force is taken as zero (see :func:`unit_pair`).
+_FAR = 1e300
 # sin(pi x / 2) ~ x (C1 + C3 x^2 + ... + C15 x^14): minimax on [-1, 1] (Remez's
 # exchange in 40-digit arithmetic: error 1.8e-16; in float64, 4.4e-16 against numpy.sin)
 _C1 = 1.5707963267948937
@@ -117,8 +119,7 @@ def unit_pair(
     ``(ux, uy)`` is any vector along the relative velocity (the relative velocity
     itself, or its unit vector); ``(0, 0)`` means ``rel_vel = 0``. The force of a body of
     semi-minor axis ``b`` is the result times ``1 / b`` (the field is scale-free:
-    ``F(p, v, b) = F(p / b, v, 1) / b``), which the caller applies, followed by
-    :func:`finite_or_zero`.
+    ``F(p, v, b) = F(p / b, v, 1) / b``), which the caller applies.
 
     No frame is built: with ``dot = q . u`` and ``cross = q_x u_y - q_y u_x`` (``X`` and
     ``Y`` times ``|u|``), ``m = 1.734 + xi`` and ``s = m^2 |u|^2`` (``(a / b)^2 |u|^2``),
@@ -127,15 +128,22 @@ def unit_pair(
 
         xi = -dot / sqrt(|q|^2 |u|^2)
         u_field = 1 + Gamma q2 = D / s,        D = s + Gamma (dot^2 + m^2 cross^2)
-        F b = 2 k_rep s / D^2 (dot u_x + m^2 cross u_y,  dot u_y - m^2 cross u_x)
+        F b = 2 k_rep (s / D) (dot u_x + m^2 cross u_y,  dot u_y - m^2 cross u_x) / D
 
     (the gradient form; the paper form negates both and the sign of the ``cross u_x``
     term). One square root and two divisions, against two and six with the frame.
     Degenerate cases as :func:`wingfield.fields.cauchy_force`: ``rel_vel = 0`` lays the
     major axis along the line of centres toward the body (``u = -q``) with ``xi = 0``;
-    ``rel_pos = 0`` gives exactly 0. Where ``|q|^2 |u|^2`` is not a normal float (above
-    1.8e308 or below 2.2e-308), ``xi`` is taken as 0: the force there is zero or below
-    ``1e-150 / b`` anyway, unless ``|u|`` itself is below 1e-150 m/s.
+    ``rel_pos = 0`` gives exactly 0. Where ``|q|^2 |u|^2`` is below 2.2e-308 (not a
+    normal float), ``xi`` is taken as 0: the force there is below ``1e-150 / b``, unless
+    ``|u|`` itself is below 1e-150 m/s.
+
+    Overflow: where ``D`` exceeds 1e300 (``|rel_pos| |u|`` above about ``1e150 b``, far
+    beyond any body, or ``|u|`` above 1e150) the result is exactly 0. Below that, with
+    ``Gamma >= 1e-10``, every term is finite (``s / D <= 1`` and the bracket over ``D`` is
+    at most ``17 / sqrt(Gamma)``), so the result is finite and at most
+    ``4 |k_rep0| 17 / sqrt(Gamma)``; only the caller's factor ``1 / b`` can still
+    overflow (``b`` below about 1e-300 m).
     """
     speed_squared = ux * ux + uy * uy
     moving = speed_squared > 0.0
@@ -147,7 +155,7 @@ def unit_pair(
     dot = qx * wx + qy * wy
     cross = qx * wy - qy * wx
     product = distance_squared * length_squared
-    valid = moving & (product >= _SMALLEST_NORMAL) & (product <= _LARGEST)
+    valid = moving & (product >= _SMALLEST_NORMAL)
     # |dot| <= sqrt(product) (Cauchy-Schwarz): |xi| exceeds 1 by rounding at most
     xi = -dot / math.sqrt(product if valid else 1.0) if valid else 0.0
     # gradient: (+, -); paper: (-, +) on the x term and the cross u_x term
@@ -157,13 +165,16 @@ def unit_pair(
     m_squared = m * m
     stretch = m_squared * length_squared
     denominator = stretch + gamma * (dot * dot + m_squared * (cross * cross))
+    keep = denominator <= _FAR
     # both zero: stretch = 0 and dot = cross = 0, so the force is exactly 0
-    inverse = 1.0 / (denominator if denominator > 0.0 else 1.0)
-    # sign 2 k_rep s / D^2, k_rep = k_rep0 (1 + sin(pi xi / 2))
-    amplitude = (gain * closing_sine(xi) + gain) * (stretch * inverse) * inverse
+    inverse = 1.0 / (denominator if denominator >= _SMALLEST_NORMAL else 1.0)
+    # sign 2 k_rep (s / D), k_rep = k_rep0 (1 + sin(pi xi / 2)); s / D <= 1
+    amplitude = (gain * closing_sine(xi) + gain) * (stretch * inverse)
     across = m_squared * cross
-    force_x = amplitude * (dot * wx + across * wy)
-    force_y = amplitude * (dot * wy - sign * across * wx)
+    force_x = amplitude * ((dot * wx + across * wy) * inverse)
+    force_y = amplitude * ((dot * wy - sign * across * wx) * inverse)
+    force_x = force_x if keep else 0.0
+    force_y = force_y if keep else 0.0
     return force_x, force_y
 
 

@@ -116,7 +116,7 @@ def _all_pairs(
     k_rep0: float,
     gamma: float,
     gradient: bool,
-    tie_break: bool,
+    careful: bool,
 ) -> FloatArray:
     # structure-of-arrays inputs (B, N) each, so that the inner loop loads contiguously;
     # per body: 1 / b, the force's factor (1 / b times the reference-radius scaling)
@@ -139,8 +139,10 @@ def _all_pairs(
         own_vy = vys[agent]
         sum_x = 0.0
         sum_y = 0.0
-        # the pair with itself gives exactly zero: no branch, so the loops vectorise
-        if tie_break:
+        # the pair with itself gives exactly zero: no branch, so the loops vectorise;
+        # careful: the tie-break (a zero edge leaves positions as they are) and a check
+        # of every pair for overflow
+        if careful:
             for other in range(agents):
                 rel_vx = own_vx - vxs[other]
                 rel_vy = own_vy - vys[other]
@@ -159,6 +161,9 @@ def _all_pairs(
                 sum_x += finite_or_zero(fx * factor[other])
                 sum_y += finite_or_zero(fy * factor[other])
         else:
+            # no overflow check per pair: unit_pair gives finite values (0 far away), and
+            # the caller checks the sums for the extreme parameters where the factor
+            # could still overflow
             for other in range(agents):
                 fx, fy = unit_pair(
                     (own_x - xs[other]) * inverse_b[other],
@@ -169,8 +174,8 @@ def _all_pairs(
                     gamma,
                     gradient,
                 )
-                sum_x += finite_or_zero(fx * factor[other])
-                sum_y += finite_or_zero(fy * factor[other])
+                sum_x += fx * factor[other]
+                sum_y += fy * factor[other]
         force[batch, agent, 0] = sum_x
         force[batch, agent, 1] = sum_y
     return force
@@ -231,7 +236,7 @@ def all_pairs_force(
         raise ValueError(f"reference_radius must be finite and >= 0, got {reference_radius!r}")
     inverse_radius = 1.0 / b
     scaling = np.maximum(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
-    force = _all_pairs(
+    arrays = (
         np.ascontiguousarray(pos3[..., 0]),
         np.ascontiguousarray(pos3[..., 1]),
         np.ascontiguousarray(vel3[..., 0]),
@@ -239,11 +244,13 @@ def all_pairs_force(
         inverse_radius,
         inverse_radius * scaling,
         tie_break_band * b,
-        float(k_rep0),
-        float(gamma),
-        gradient,
-        tie_break_band > 0.0,
     )
+    constants = (float(k_rep0), float(gamma), gradient)
+    careful = tie_break_band > 0.0 or not gamma >= 1e-10
+    force = _all_pairs(*arrays, *constants, careful)
+    if not careful and not np.all(np.isfinite(force)):
+        # extreme b, k_rep0 or gamma: the loop that checks every pair for overflow
+        force = _all_pairs(*arrays, *constants, True)
     return force[0] if single else force
 
 
