@@ -272,7 +272,7 @@ def _probe(rows: int, columns: int, b: float, k_rep0: float, gamma: float) -> fl
                 gamma,
                 True,
             )
-            partial += finite_or_zero(fx * inverse_b) + finite_or_zero(fy * inverse_b)
+            partial += fx * inverse_b + fy * inverse_b
         total += partial
     return total
 
