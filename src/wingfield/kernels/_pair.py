@@ -2,7 +2,7 @@
 
 These give :func:`wingfield.fields.cauchy_force` and the pair part of
 :func:`wingfield.guidance.repulsive_force` on scalars, so that the batched kernels built
-on them agree with the numpy functions to rounding (about 1e-14 relative). The formulas
+on them agree with the numpy functions to rounding (about 1e-14 of the force). The formulas
 are the same; the arithmetic is rearranged for speed (:func:`unit_pair`):
 
 - no frame is built: ``X`` and ``Y`` enter only through ``rel_pos . rel_vel`` and
@@ -13,8 +13,9 @@ are the same; the arithmetic is rearranged for speed (:func:`unit_pair`):
   factor that batched kernels compute once per body;
 - ``sin(pi xi / 2)`` is a minimax polynomial of degree 15 (:func:`closing_sine`,
   maximum error 4.4e-16 measured against ``numpy.sin``);
-- overflow far away (the squared lengths above 1.8e308) gives a zero force, as the numpy
-  field does.
+- far away (the field's denominator above 1e300, ``|rel_pos| |rel_vel|`` above about
+  ``1e150 b``) the force is exactly zero, as the numpy field's overflow gives; below,
+  :func:`unit_pair` is finite without any test, so a loop can sum it without a select.
 
 The code is written without data-dependent branches (selects only) so that the
 compiler can vectorise loops over bodies.
