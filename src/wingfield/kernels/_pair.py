@@ -279,6 +279,13 @@ def guided_pair(
 @njit(cache=True, inline="always")
 def wrap_scalar(angle: float) -> float:
     """:func:`wingfield.angles.wrap_angle` for one angle: to [-pi, pi)."""
+    # most angles are already wrapped or one turn out: skip the (slow) modulo for them
+    if -math.pi <= angle < math.pi:
+        return angle
+    if -3.0 * math.pi <= angle < 3.0 * math.pi:
+        shifted = angle - _TWO_PI if angle > 0.0 else angle + _TWO_PI
+        if -math.pi <= shifted < math.pi:
+            return shifted
     wrapped = (angle + math.pi) % _TWO_PI - math.pi
     if wrapped >= math.pi:
         wrapped -= _TWO_PI

@@ -48,6 +48,21 @@ M_FORCE_NORTH = 2  # and north part
 MEMORY_COLUMNS = 3
 
 
+#: Squared lengths between these are safe from underflow and overflow in ``x^2 + y^2``.
+_SQUARED_LOW = 1e-300
+_SQUARED_HIGH = 1e300
+
+
+@njit(cache=True, inline="always")
+def vector_length(x: float, y: float) -> float:
+    """``hypot(x, y)``: ``sqrt(x^2 + y^2)`` (an ulp from it) unless that would underflow or
+    overflow, where the library's ``hypot`` (several times slower) is called."""
+    squared = x * x + y * y
+    if _SQUARED_LOW <= squared <= _SQUARED_HIGH:
+        return math.sqrt(squared)
+    return math.hypot(x, y)
+
+
 @njit(cache=True, inline="always")
 def repulsion_range(
     own_x: float,
@@ -93,7 +108,7 @@ def attraction_force(
     pull_x = 2.0 * row[P_K_ATT] * (goal_x - own_x)
     pull_y = 2.0 * row[P_K_ATT] * (goal_y - own_y)
     if row[P_LINEAR] == 0.0:
-        size = math.hypot(pull_x, pull_y)
+        size = vector_length(pull_x, pull_y)
         if size > row[P_MAX_ATTRACTION]:
             scale = row[P_MAX_ATTRACTION] / size
             pull_x *= scale
@@ -347,7 +362,7 @@ def arrival(
     if length_squared > 0.0:
         fraction = -(start_x * motion_x + start_y * motion_y) / length_squared
     fraction = min(1.0, max(0.0, fraction))
-    closest = math.hypot(start_x + fraction * motion_x, start_y + fraction * motion_y)
+    closest = vector_length(start_x + fraction * motion_x, start_y + fraction * motion_y)
     arrived = closest <= radius
     move_x = new_x - old_x
     move_y = new_y - old_y
@@ -370,4 +385,4 @@ def segment_distance(start_x: float, start_y: float, end_x: float, end_y: float)
     if length_squared > 0.0:
         fraction = -(start_x * motion_x + start_y * motion_y) / length_squared
     fraction = min(1.0, max(0.0, fraction))
-    return math.hypot(start_x + fraction * motion_x, start_y + fraction * motion_y)
+    return vector_length(start_x + fraction * motion_x, start_y + fraction * motion_y)

@@ -442,6 +442,8 @@ def _swarm_step_source(
         gradient = shared[_step.P_GRADIENT] != 0.0
         band = shared[_step.P_BAND]
         reference = shared[_step.P_REFERENCE_RADIUS]
+        # one radius for all: its reciprocal and scaling leave the pair loops
+        shared_radius = agent_radius[order[0]]
         grid_rows = row_start.shape[0] - 1
         for phase in range(2):
             for pair_of_rows in prange((grid_rows - phase + 1) // 2):
@@ -469,14 +471,13 @@ def _swarm_step_source(
                         other_y = body_y[first:last]
                         other_vx = body_vx[first:last]
                         other_vy = body_vy[first:last]
-                        other_radius = body_radius[first:last]
                         other_cutoff_squared = body_cutoff_squared[first:last]
                         for index in range(last - first):
                             dx = own_x - other_x[index]
                             dy = own_y - other_y[index]
                             fx, fy = guided_pair(
                                 dx, dy, own_vx - other_vx[index], own_vy - other_vy[index],
-                                other_radius[index], k_rep0, gamma, gradient, band, reference,
+                                shared_radius, k_rep0, gamma, gradient, band, reference,
                             )  # fmt: skip
                             distance_squared = dx * dx + dy * dy
                             near = (distance_squared <= other_cutoff_squared[index]) & (
