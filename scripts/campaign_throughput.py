@@ -138,9 +138,18 @@ def fly_scalar(
             shrunk = math.copysign(max(abs(error) - p.course_dead_zone, 0.0), error)
             command = math.atan(speed * p.heading_gain * shrunk * confidence / GRAVITY)
             command = max(-p.max_bank, min(p.max_bank, command))
-            command = math.copysign(max(abs(command) - p.bank_dead_zone, 0.0), command)
+            stretch = p.max_bank / (p.max_bank - p.bank_dead_zone)
+            command = math.copysign(max(abs(command) - p.bank_dead_zone, 0.0) * stretch, command)
             if p.reversal_taper > 0.0:
-                command *= max(0.0, min(1.0, (math.pi - abs(error)) / p.reversal_taper))
+                shifted = error
+                if p.reversal_hysteresis > 0.0 and abs(error) > 0.5 * math.pi:
+                    held = 0.0 if math.isnan(last) else last
+                    side = (
+                        math.copysign(1.0, held) if held != 0.0 else (1.0 if error > 0 else -1.0)
+                    )
+                    shifted = _wrap(error - side * p.reversal_hysteresis)
+                factor = max(0.0, min(1.0, (math.pi - abs(shifted)) / p.reversal_taper))
+                command = math.copysign(abs(command) * factor, shifted)
             if p.command_filter_time > 0.0 and not math.isnan(last):
                 command = last + lag * (command - last)
             last = command

@@ -11,9 +11,10 @@ flown with the compiled engine (the benchmark's 1e-3 cutoff unless ``--no-cutoff
 For each violating pair it prints, where the two first came within ``2 b`` of each
 other: the angle between their courses, the closing cosine ``xi`` and the relative speed;
 and for each of the two UAVs the heading error of its net force (attraction plus the
-repulsion of every body within 20 b), the bank command that error gives before and after
-the taper of jitter suppression, and the part of its repulsion along its own velocity
-(negative: pointing behind it). A summary line follows.
+repulsion of every body within 20 b), the bank that error gives by the heading law alone
+(saturated, before the stages of jitter suppression), the bank the swarm commanded at that
+step, and the part of its repulsion along its own velocity (negative: pointing behind
+it). A summary line follows, with the mean and median time to goal.
 """
 
 from __future__ import annotations
@@ -62,23 +63,27 @@ def main(arguments: list[str]) -> None:
     )
     limit = max(1, math.ceil(scenario.duration / scenario.dt - 1e-9))
     positions, courses, actives = [swarm.position.copy()], [swarm.course.copy()], [swarm.active]
+    commands = []
     while swarm.steps_done < limit and swarm.active.any():
         swarm.step()
         positions.append(swarm.position.copy())
         courses.append(swarm.course.copy())
         actives.append(swarm.active.copy())
+        commands.append(swarm.last_command.copy())
     swarm.finish()
     position, course, active = np.array(positions), np.array(courses), np.array(actives)
+    command = np.array(commands)
     goal, start = swarm.goal, swarm.start
     print(
         f"traffic N={n_agents} seed={seed} cutoff={cutoff} {overrides}: "
         f"arrived {int(swarm.reached.sum())}/{n_agents}, violating pairs {swarm.violations}, "
         f"closest {swarm.min_separation_ratio:.3f} b, "
-        f"mean time to goal {float(np.nanmean(swarm.time_to_goal)):.1f} s"
+        f"time to goal mean {float(np.nanmean(swarm.time_to_goal)):.1f} s, "
+        f"median {float(np.nanmedian(swarm.time_to_goal)):.1f} s"
     )
     print(
         "   i    j   t[s]  min/b  dpsi[deg]   xi  vrel[m/s] | per UAV: err[deg] "
-        "bank raw->tapered[deg] rep_along_v"
+        "bank law->commanded[deg] rep_along_v"
     )
     errors, tapered, raw_banks, along = [], [], [], []
     for first, second in sorted(swarm.violated_pairs):
@@ -108,11 +113,13 @@ def main(arguments: list[str]) -> None:
             bank = min(
                 params.max_bank, math.atan(SPEED * params.heading_gain * abs(error) / GRAVITY)
             )
-            taper = min(1.0, max(0.0, (math.pi - abs(error)) / params.reversal_taper))
             unit = velocity[own] / SPEED
             errors.append(abs(error))
             raw_banks.append(bank)
-            tapered.append(bank * taper if params.jitter_suppression else bank)
+            # the command held over the step from this state, positive when it turns
+            # toward the force
+            given = float(command[step, own]) if step < command.shape[0] else math.nan
+            tapered.append(given if error >= 0.0 else -given)
             along.append(float(push @ unit))
             cells.append(
                 f"{math.degrees(abs(error)):6.1f} {math.degrees(bank):5.1f}->"
@@ -129,9 +136,9 @@ def main(arguments: list[str]) -> None:
         error_array = np.degrees(errors)
         print(
             f"summary over {len(errors)} UAVs at 2 b: heading error above 150 deg "
-            f"{np.mean(error_array > 150.0):.2f}; median bank before taper "
+            f"{np.mean(error_array > 150.0):.2f}; median bank by the heading law "
             f"{np.degrees(np.median(raw_banks)):.1f} deg, "
-            f"after {np.degrees(np.median(tapered)):.1f} deg; "
+            f"commanded (positive: toward the force) {np.degrees(np.median(tapered)):.1f} deg; "
             f"repulsion pointing behind (along v < 0) {np.mean(np.array(along) < 0):.2f}"
         )
 

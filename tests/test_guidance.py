@@ -28,6 +28,8 @@ from wingfield.guidance import (
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
 DEFAULT = GuidanceParams()
+#: The default law with the taper centred at half a turn (no hysteresis).
+TAPERED = GuidanceParams(reversal_hysteresis=0.0)
 
 
 def _rotation(angle: float) -> np.ndarray:
@@ -74,50 +76,122 @@ def test_bank_command_saturates_at_the_bank_limit() -> None:
     commands = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, paper)
     np.testing.assert_allclose(np.abs(commands), math.radians(30.0))
     assert commands[0] > 0 > commands[1]
-    # with jitter suppression the bank dead zone comes off the limit too
+    # with jitter suppression too: the bank dead zone is stretched to end at the limit
     params = replace(paper, jitter_suppression=True)
     suppressed = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, params)
-    np.testing.assert_allclose(np.abs(suppressed), math.radians(30.0) - params.bank_dead_zone)
+    np.testing.assert_allclose(np.abs(suppressed), math.radians(30.0), rtol=1e-12)
     assert suppressed[0] > 0 > suppressed[1]
 
 
 def _suppressed_law(error: np.ndarray, speed: float, params: GuidanceParams) -> np.ndarray:
-    """The law of the guidance module docstring, written out independently."""
+    """The law of the guidance module docstring with the taper, written out independently."""
     shrunk = np.sign(error) * np.maximum(np.abs(error) - params.course_dead_zone, 0.0)
     bank = np.clip(
         np.arctan(speed * params.heading_gain * shrunk / 9.80665),
         -params.max_bank,
         params.max_bank,
     )
-    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    stretch = params.max_bank / (params.max_bank - params.bank_dead_zone)
+    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0) * stretch
     result: np.ndarray = bank * np.clip((math.pi - np.abs(error)) / params.reversal_taper, 0, 1)
     return result
 
 
-def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn() -> None:
+def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn_with_the_taper() -> (
+    None
+):
     just_left = math.pi - 1e-9
     paper = GuidanceParams(jitter_suppression=False)
     raw = bank_command([just_left, -just_left], 0.0, 15.0, paper)
     assert raw[0] == pytest.approx(paper.max_bank) and raw[1] == pytest.approx(-paper.max_bank)
-    tapered = bank_command([just_left, -just_left], 0.0, 15.0, DEFAULT)
+    tapered = bank_command([just_left, -just_left], 0.0, 15.0, TAPERED)
     np.testing.assert_allclose(tapered, 0.0, atol=1e-8)
     # the same turn direction as the paper's law, the written-out law, and no jump anywhere
     errors = np.linspace(-math.pi, math.pi, 2001)
-    suppressed = bank_command(errors, 0.0, 15.0, DEFAULT)
+    suppressed = bank_command(errors, 0.0, 15.0, TAPERED)
     plain = bank_command(errors, 0.0, 15.0, paper)
     assert np.all(np.sign(suppressed) * np.sign(plain) >= 0.0)
     assert np.all(np.abs(suppressed) <= np.abs(plain))
-    np.testing.assert_allclose(suppressed, _suppressed_law(errors, 15.0, DEFAULT), atol=1e-15)
+    np.testing.assert_allclose(suppressed, _suppressed_law(errors, 15.0, TAPERED), atol=1e-15)
     assert np.max(np.abs(np.diff(suppressed))) < 0.01
     # the command is zero within both dead zones and leaves them continuously
-    inside = np.abs(errors) <= DEFAULT.course_dead_zone
+    inside = np.abs(errors) <= TAPERED.course_dead_zone
     np.testing.assert_array_equal(suppressed[inside], 0.0)
     assert np.count_nonzero(suppressed) > 0.9 * errors.size
     # near half a turn it is zero only at half a turn: a UAV flying away from its goal
     # turns back (the dead zone comes before the taper)
     near_half_turn = np.linspace(math.pi - 0.3, math.pi - 1e-6, 500)
-    assert np.all(bank_command(near_half_turn, 0.0, 15.0, DEFAULT) > 0.0)
-    assert np.all(bank_command(-near_half_turn, 0.0, 15.0, DEFAULT) < 0.0)
+    assert np.all(bank_command(near_half_turn, 0.0, 15.0, TAPERED) > 0.0)
+    assert np.all(bank_command(-near_half_turn, 0.0, 15.0, TAPERED) < 0.0)
+
+
+def test_reversal_hysteresis_moves_the_taper_past_half_a_turn_on_the_far_side() -> None:
+    width, shift = DEFAULT.reversal_taper, DEFAULT.reversal_hysteresis
+    errors = np.linspace(-math.pi, math.pi - 1e-9, 4001)
+    left = bank_command(errors, 0.0, 15.0, DEFAULT, previous=0.1)
+    right = bank_command(errors, 0.0, 15.0, DEFAULT, previous=-0.2)
+    tapered = bank_command(errors, 0.0, 15.0, TAPERED)
+    # turning left, the bank stays left through half a turn and reverses only `shift`
+    # past it (a force slightly right of the tail); turning right, the mirror image
+    behind = np.abs(errors) > math.pi - 0.5 * shift
+    assert np.all(left[behind] > 0.0) and np.all(right[behind] < 0.0)
+    mirrored = bank_command(-errors[1:], 0.0, 15.0, DEFAULT, previous=-0.2)
+    np.testing.assert_allclose(mirrored, -left[1:], atol=1e-12)
+    # the same law, seen from a point `shift` past half a turn: the taper's written-out
+    # law at the shifted error, in magnitude; no jump anywhere
+    shifted = np.angle(np.exp(1j * (errors - shift)))
+    far = np.abs(errors) > 0.5 * math.pi
+    expected = np.abs(bank_command(errors, 0.0, 15.0, replace(DEFAULT, reversal_taper=0.0)))
+    factor = np.clip((math.pi - np.abs(shifted)) / width, 0.0, 1.0)
+    np.testing.assert_allclose(np.abs(left[far]), (expected * factor)[far], atol=1e-12)
+    assert np.max(np.abs(np.diff(left))) < 0.01
+    # at exactly half a turn the held side keeps a share `shift / width` of the bank
+    full = DEFAULT.max_bank
+    half_turn = float(bank_command(math.pi, 0.0, 15.0, DEFAULT, previous=0.1))
+    assert half_turn == pytest.approx(full * shift / width, rel=1e-9)
+    # ahead of a quarter turn the last command does not matter
+    ahead = np.abs(errors) <= 0.5 * math.pi
+    np.testing.assert_array_equal(left[ahead], tapered[ahead])
+    np.testing.assert_array_equal(right[ahead], tapered[ahead])
+    # no last command (or a level one): the side of the error; half a turn is to the right
+    for previous in (math.nan, 0.0):
+        first = bank_command(errors, 0.0, 15.0, DEFAULT, previous=previous)
+        np.testing.assert_array_equal(np.sign(first[behind]), np.where(errors[behind] > 0, 1, -1))
+    # the paper's law ignores the last command
+    paper = GuidanceParams(jitter_suppression=False)
+    np.testing.assert_array_equal(
+        bank_command(errors, 0.0, 15.0, paper, previous=0.3),
+        bank_command(errors, 0.0, 15.0, paper),
+    )
+
+
+def test_guidance_step_keeps_the_turn_of_its_memory_when_the_force_points_behind() -> None:
+    # a UAV flying east, its goal behind it and a little to its right: a right turn by
+    # the error, but it was turning left, and keeps turning left
+    position = np.array([[0.0, 0.0]])
+    velocity = np.array([[15.0, 0.0]])
+    goal = np.array([[-2000.0, -50.0]])
+    arguments = (position, velocity, [0.0], [15.0], goal, position)
+    bodies = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros((1, 0), dtype=bool))
+    turning_left = replace(initial_guidance_memory(1), bank_command=np.array([0.4]))
+    held, memory = guidance_step(*arguments, *bodies, DEFAULT, turning_left, 0.05)
+    fresh, _ = guidance_step(*arguments, *bodies, DEFAULT, initial_guidance_memory(1), 0.05)
+    tapered, _ = guidance_step(*arguments, *bodies, TAPERED, turning_left, 0.05)
+    assert float(held[0]) > 0.2
+    assert float(fresh[0]) < -0.2
+    assert -0.1 < float(tapered[0]) < 0.0
+    assert float(memory.bank_command[0]) == float(held[0])
+
+
+def test_the_bank_dead_zone_leaves_the_bank_limit_in_place() -> None:
+    # the tightest turn is the one the arrival radius assumes
+    errors = np.linspace(-2.0, 2.0, 801)
+    bank = bank_command(errors, 0.0, 15.0, DEFAULT)
+    assert float(np.max(np.abs(bank))) == pytest.approx(DEFAULT.max_bank, rel=1e-12)
+    plain = bank_command(errors, 0.0, 15.0, replace(DEFAULT, bank_dead_zone=0.0))
+    inside = np.abs(plain) <= DEFAULT.bank_dead_zone
+    np.testing.assert_array_equal(bank[inside], 0.0)
+    assert np.all(np.abs(bank) <= np.abs(plain) + 1e-15)
 
 
 def test_turn_confidence_scales_the_turn_where_the_repulsion_cancels_the_attraction() -> None:
@@ -278,7 +352,8 @@ def test_bank_command_follows_the_heading_law_below_saturation() -> None:
     assert float(bank_command(error, 0.0, 15.0, paper)) == pytest.approx(expected)
     shrunk = math.atan(15.0 * DEFAULT.heading_gain * (error - DEFAULT.course_dead_zone) / 9.80665)
     suppressed = float(bank_command(error, 0.0, 15.0, DEFAULT))
-    assert suppressed == pytest.approx(shrunk - DEFAULT.bank_dead_zone)
+    stretch = DEFAULT.max_bank / (DEFAULT.max_bank - DEFAULT.bank_dead_zone)
+    assert suppressed == pytest.approx((shrunk - DEFAULT.bank_dead_zone) * stretch)
 
 
 def test_bank_command_wraps_the_course_error() -> None:

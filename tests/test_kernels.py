@@ -351,6 +351,7 @@ WITHOUT_EACH_STAGE = {
     "always-steady": GuidanceParams(steady_direction=0.0),
     "slow-direction-filter": GuidanceParams(direction_filter_time=3.0),
     "no-taper": GuidanceParams(reversal_taper=0.0),
+    "no-reversal-hysteresis": GuidanceParams(reversal_hysteresis=0.0),
     "no-bank-dead-zone": GuidanceParams(bank_dead_zone=0.0),
     "with-lag": GuidanceParams(command_filter_time=0.3),
     "off": GuidanceParams(jitter_suppression=False),
@@ -374,7 +375,9 @@ def test_compiled_simulation_equals_simulate_with_each_jitter_stage_changed(stag
 @pytest.mark.parametrize(
     "remembered", [(math.nan, math.nan, math.nan), (0.2, 0.6, -0.3), (-0.1, -0.05, 0.02)]
 )
-@pytest.mark.parametrize("stage", ["default", "with-lag", "confidence-by-force-alone", "off"])
+@pytest.mark.parametrize(
+    "stage", ["default", "with-lag", "confidence-by-force-alone", "no-reversal-hysteresis", "off"]
+)
 def test_one_uav_step_equals_the_numpy_guidance_step(
     remembered: tuple[float, float, float], stage: str
 ) -> None:

@@ -30,8 +30,13 @@ the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attra
 * the net force points behind the UAV, where ``wrap`` jumps from ``+pi`` to ``-pi`` and the
   command flips between full left and full right bank (a sliding mode that a finer time
   step only makes faster). The bank is multiplied by the taper
-  ``clip((pi - |e|) / reversal_taper, 0, 1)``, so that it is continuous there, and zero at
-  exactly half a turn (the same turn direction as before elsewhere);
+  ``clip((pi - |e_h|) / reversal_taper, 0, 1)`` and takes the sign of ``e_h``, so that it
+  is continuous in the error. Ahead of a quarter turn (``|e| <= pi/2``) ``e_h = e``; behind
+  it, ``e_h = wrap(e - sigma h)``, with ``h = reversal_hysteresis`` and ``sigma`` the sign
+  of the last command (of ``e`` when there is none, or it was zero): the taper's zero lies
+  ``h`` past half a turn, on the far side of the turn the UAV is making. A UAV whose force
+  swings across its tail keeps turning the way it was, with ``h / w`` of the bank at
+  exactly half a turn, and reverses only once the force lies ``h`` past the tail;
 * the repulsion cancels the attraction (a UAV trailing a slower body, a saddle of the
   field): ``F`` is short and its direction swings from one step to the next. The heading
   error is multiplied by the confidence
@@ -46,22 +51,35 @@ the current step (``e = wrap(psi_cmd - psi)``, the net force ``F`` and the attra
   ``e_d = sign(e) max(|e| - course_dead_zone, 0)``, and the bank a second one before the
   taper.
 
-So the bank command is (``w = reversal_taper``)
+So the bank command is (``w = reversal_taper``, ``d = bank_dead_zone``,
+``M = max_bank``)
 
-    phi_0 = clip(atan(V k_psi s e_d / g), -max_bank, max_bank)
-    phi   = sign(phi_0) max(|phi_0| - bank_dead_zone, 0) clip((pi - |e|) / w, 0, 1)
+    phi_0 = clip(atan(V k_psi s e_d / g), -M, M)
+    phi   = sign(e_h) max(|phi_0| - d, 0) M / (M - d) clip((pi - |e_h|) / w, 0, 1)
 
-The taper comes last so that the bank is zero only at exactly half a turn, an unstable
-point that a UAV leaves (were the dead zone last, the taper would bring the bank into it
-over a band of errors near half a turn, and a UAV flying straight away from its goal would
-stay in that band).
+The bank dead zone is stretched so that the largest bank is still ``max_bank``: the
+default arrival radius is the turn radius at ``max_bank``, and a UAV that could bank only
+``max_bank - d`` could circle its goal just outside it for ever (measured: two of 1000
+UAVs of random traffic did, with a variant of this law). The taper comes last so that
+the bank is zero only at one error near half a turn, an unstable point that a UAV leaves
+(were the dead zone last, the taper would bring the bank into it over a band of errors
+near half a turn, and a UAV flying straight away from its goal would stay in that band).
 
-Every stage is continuous in the error and the force and only lowers the loop gain (none
-is a switch with memory, such as a hysteresis on the turn direction, which made UAVs loop),
-so none adds a discontinuity for the loop to chatter on. The largest bank commanded is
-``max_bank - bank_dead_zone``. An optional first-order lag of time constant
-``command_filter_time`` (off by default: its phase lag makes a UAV weave) can follow. The
-low-passed force direction and the lag are the only state of the guidance law, a
+Every stage is continuous in the error and the force for a given last command, so none
+adds a discontinuity for the loop to chatter on; only the hysteresis has memory, and it
+moves the taper's zero by ``h`` at most. Why a shift and not a hold: with the plain taper
+a UAV catching up with another on a converging course (its force 150-178 degrees off its
+course, from the body ahead) is left 1-12 degrees of bank and flies nearly straight into
+it. Holding the last turn direction at full bank wherever ``|e| > pi - w`` halves the
+violations in random traffic but raises the bank reversals in dense traffic from 5.8 to
+9.4 per minute (a force swinging across the tail flips the held full bank); holding it
+over a band of ``pi / 2`` makes UAVs loop (eight times the violations, flights 21 %
+longer). The shift keeps the taper's continuity and gives back part of the follower's
+bank, not all of it (what is left in random traffic is measured in the performance
+notes). An optional first-order lag of time constant ``command_filter_time`` (off by
+default: its phase lag makes a UAV weave) can follow. The last command (which the
+hysteresis and the lag read) and the low-passed force direction are the only state of
+the guidance law, a
 :class:`GuidanceMemory` (three floats per UAV) that the simulator carries from step to
 step (:func:`guidance_step`).
 
@@ -177,7 +195,12 @@ class GuidanceParams:
         Suppress chatter and weaving of the bank command (see the module docstring); off
         gives the paper's law exactly.
     reversal_taper : float
-        [rad] Width ``w`` of the taper before a half-turn heading error (0: none).
+        [rad] Width ``w`` of the taper of the bank to zero near half a turn (0: none).
+    reversal_hysteresis : float
+        [rad] ``h``: where the net force points behind the UAV, the taper's zero lies
+        ``h`` past half a turn, on the far side of the last command's turn, so that a
+        force that swings across the tail does not level the wings (0: at half a turn).
+        ``h + w`` must not exceed ``pi / 2``.
     course_dead_zone : float
         [rad] Dead zone taken off the heading error before the heading-to-bank law.
     force_confidence : float
@@ -221,6 +244,7 @@ class GuidanceParams:
     reference_radius: float = 30.0
     jitter_suppression: bool = True
     reversal_taper: float = 0.6
+    reversal_hysteresis: float = 0.3
     course_dead_zone: float = math.radians(2.5)
     force_confidence: float = 0.7
     direction_filter_time: float = 0.5
@@ -260,6 +284,11 @@ class GuidanceParams:
         if not 0.0 <= self.reversal_taper <= math.pi:
             raise ValueError(
                 f"reversal_taper must lie in [0, pi] rad, got {self.reversal_taper!r}"
+            )
+        if not 0.0 <= self.reversal_hysteresis <= 0.5 * math.pi - self.reversal_taper:
+            raise ValueError(
+                "reversal_hysteresis must lie in [0, pi/2 - reversal_taper] rad, got "
+                f"{self.reversal_hysteresis!r}"
             )
         if not 0.0 <= self.course_dead_zone < 0.5 * math.pi:
             raise ValueError(
@@ -611,6 +640,7 @@ def bank_command(
     params: GuidanceParams,
     *,
     confidence: ArrayLike = 1.0,
+    previous: ArrayLike = np.nan,
     gravity: float = GRAVITY,
 ) -> FloatArray:
     """Heading to bank: ``atan(V k_psi wrap(psi_cmd - psi) / g)``, saturated at ``max_bank``.
@@ -625,6 +655,10 @@ def bank_command(
     confidence : array_like, shape (...)
         Factor on the heading error with ``jitter_suppression`` (see
         :func:`turn_confidence`); ignored without.
+    previous : array_like, shape (...)
+        The last bank command [rad] (NaN: none yet): its sign says on which side of half
+        a turn the taper's zero lies (``reversal_hysteresis``); ignored without
+        ``jitter_suppression``.
     gravity : float
         [m/s^2]
 
@@ -640,13 +674,15 @@ def bank_command(
     Examples
     --------
     Without jitter suppression, a course error of exactly half a turn is resolved as a
-    right turn; with it, the command is continuous there, and zero; and so it is for a
-    course error within the dead zone:
+    right turn; with it, the command is continuous there, and zero ``h`` past half a turn
+    on the far side of the last command's turn (here a left one); and zero for a course
+    error within the dead zone:
 
     >>> paper = GuidanceParams(jitter_suppression=False)
     >>> float(bank_command(np.pi, 0.0, 15.0, paper)) == -paper.max_bank
     True
-    >>> float(bank_command(np.pi, 0.0, 15.0, GuidanceParams()))
+    >>> p = GuidanceParams()
+    >>> float(bank_command(-np.pi + p.reversal_hysteresis, 0.0, 15.0, p, previous=0.1))
     0.0
     >>> float(bank_command(np.radians(3.0), 0.0, 15.0, GuidanceParams()))
     0.0
@@ -672,10 +708,25 @@ def bank_command(
     )
     # the dead zone before the taper: the other way round, the taper brings the bank
     # into the dead zone near half a turn, and a UAV flying straight away from its goal
-    # would stay there
-    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0)
+    # would stay there; stretched so that the bank limit stays where it is, or a UAV
+    # turns wider than the arrival radius assumes and can circle its goal for ever
+    stretch = params.max_bank / (params.max_bank - params.bank_dead_zone)
+    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0) * stretch
     if params.reversal_taper > 0.0:
-        bank = bank * np.clip((np.pi - size) / params.reversal_taper, 0.0, 1.0)
+        width = params.reversal_taper
+        shifted = error
+        if params.reversal_hysteresis > 0.0:
+            # behind the UAV the taper is centred past half a turn, on the far side of
+            # the last command's turn: the error as seen from there
+            last = np.asarray(previous, dtype=np.float64)
+            held = np.where(np.isnan(last), 0.0, last)
+            side = np.where(held != 0.0, np.sign(held), np.where(error > 0.0, 1.0, -1.0))
+            behind = size > 0.5 * np.pi
+            shifted = np.where(
+                behind, wrap_angle(error - side * params.reversal_hysteresis), error
+            )
+        factor = np.clip((np.pi - np.abs(shifted)) / width, 0.0, 1.0)
+        bank = np.sign(shifted) * np.abs(bank) * factor
     result: FloatArray = bank
     return result
 
@@ -832,6 +883,12 @@ def guidance_step(
         force, attractive_force(position, goal, path_start, params), steadiness, params
     )
     raw = bank_command(
-        course_cmd, course, airspeed, params, confidence=confidence, gravity=gravity
+        course_cmd,
+        course,
+        airspeed,
+        params,
+        confidence=confidence,
+        previous=memory.bank_command,
+        gravity=gravity,
     )
     return filter_bank_command(raw, memory, params, dt)

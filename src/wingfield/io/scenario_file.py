@@ -269,6 +269,7 @@ _GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
     "reference_radius_m": _GuidanceKey("reference_radius", _number),
     "jitter_suppression": _GuidanceKey("jitter_suppression", _boolean),
     "reversal_taper_deg": _GuidanceKey("reversal_taper", _degrees, _to_degrees),
+    "reversal_hysteresis_deg": _GuidanceKey("reversal_hysteresis", _degrees, _to_degrees),
     "course_dead_zone_deg": _GuidanceKey("course_dead_zone", _degrees, _to_degrees),
     "force_confidence": _GuidanceKey("force_confidence", _number),
     "direction_filter_time_s": _GuidanceKey("direction_filter_time", _number),

@@ -39,7 +39,8 @@ P_FORCE_CONFIDENCE = 14  # jitter suppression: force_confidence (0: no confidenc
 P_DIRECTION_WEIGHT = 15  # 1 - exp(-dt / direction_filter_time) of the force-direction low-pass
 P_STEADY_DIRECTION = 16  # jitter suppression: steady_direction
 P_BANK_DEAD_ZONE = 17  # jitter suppression: dead zone on the bank command [rad] (0: off)
-PARAMETER_COLUMNS = 18
+P_REVERSAL_HYSTERESIS = 18  # jitter suppression: shift of the taper's zero past half a turn
+PARAMETER_COLUMNS = 19
 
 # columns of the per-agent guidance memory (NaN before the first command)
 M_BANK = 0  # the last bank command [rad]
@@ -263,10 +264,19 @@ def bank_from_force(
     max_bank = row[P_MAX_BANK]
     bank = math.atan(airspeed * row[P_HEADING_GAIN] * effective / gravity)
     bank = min(max_bank, max(-max_bank, bank))
-    bank = _sign(bank) * max(abs(bank) - row[P_BANK_DEAD_ZONE], 0.0)
+    dead_zone = row[P_BANK_DEAD_ZONE]
+    stretch = max_bank / (max_bank - dead_zone)
+    bank = _sign(bank) * max(abs(bank) - dead_zone, 0.0) * stretch
     taper = row[P_TAPER]
     if taper > 0.0:
-        bank = bank * min(1.0, max(0.0, (math.pi - magnitude) / taper))
+        shifted = error
+        hysteresis = row[P_REVERSAL_HYSTERESIS]
+        if hysteresis > 0.0 and magnitude > 0.5 * math.pi:
+            held = previous_bank if not math.isnan(previous_bank) else 0.0
+            side = _sign(held) if held != 0.0 else (1.0 if error > 0.0 else -1.0)
+            shifted = wrap_scalar(error - side * hysteresis)
+        factor = min(1.0, max(0.0, (math.pi - abs(shifted)) / taper))
+        bank = _sign(shifted) * abs(bank) * factor
     lag = row[P_FILTER_WEIGHT]
     if lag >= 0.0 and not math.isnan(previous_bank):
         bank = previous_bank + lag * (bank - previous_bank)

@@ -113,6 +113,7 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
     row[_step.P_DIRECTION_WEIGHT] = -math.expm1(-dt / params.direction_filter_time)
     row[_step.P_STEADY_DIRECTION] = params.steady_direction
     row[_step.P_BANK_DEAD_ZONE] = params.bank_dead_zone if jitter else 0.0
+    row[_step.P_REVERSAL_HYSTERESIS] = params.reversal_hysteresis if jitter else 0.0
     return row
 
 
