@@ -443,7 +443,9 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         f"({_verdict(khatib_gap)}; Cauchy {_number(cauchy_gap.min_separation_ratio)}, "
         f"{_verdict(cauchy_gap)}). Exactly head-on, Khatib's force is along the line of "
         "centres, so it can only slow the approach, never turn it; the UAV, which cannot "
-        "slow down, flies on into the body. The narrow-gap geometry (the paper does not "
+        "slow down, flies on toward the body until the force points straight back, and "
+        "only the bank law's choice of a turn there (below) takes it off the line. The "
+        "narrow-gap geometry (the paper does not "
         "print it) leaves the straight path 35 m from the nearer body, outside its "
         "b = 20 m, so it does not trap either law. "
         + (
@@ -459,9 +461,10 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "",
         _khatib_section(table),
         "",
-        "The default bank law tapers the command to zero when the force points straight "
-        "back (jitter suppression); the paper's law turns right there instead. Either way "
-        "classic APF is measured:",
+        "The default bank law tapers the command toward zero when the force points "
+        "straight back (jitter suppression, with the taper's zero a little past half a "
+        "turn on the far side of the turn in progress); the paper's law turns right "
+        "there instead. Either way classic APF is measured:",
         "",
         _variant_table(table, ("head-on", "narrow-gap"), [KHATIB, KHATIB_PLAIN], label="method"),
         "",
