@@ -212,7 +212,8 @@ class GuidanceParams:
         Steadiness (length of that low-passed unit vector) from which the heading error
         is never scaled down; 1: always scaled by the force alone.
     bank_dead_zone : float
-        [rad] Dead zone taken off the bank command at the end.
+        [rad] Dead zone taken off the bank command before the taper, the rest stretched
+        so that the largest bank is still ``max_bank``.
     command_filter_time : float
         [s] Time constant of the optional lag on the bank command (0: none).
     reference_radius : float
@@ -667,9 +668,11 @@ def bank_command(
     ndarray, shape (...)
         Bank command [rad]; positive turns counter-clockwise. With ``jitter_suppression``
         it is the law of the module docstring: the error loses ``course_dead_zone`` and is
-        multiplied by ``confidence``, the bank is tapered to zero over the last
-        ``reversal_taper`` radians of heading error before half a turn and loses
-        ``bank_dead_zone`` (the optional lag of :func:`filter_bank_command` comes after).
+        multiplied by ``confidence``, the bank loses ``bank_dead_zone`` (stretched back to
+        ``max_bank``) and is tapered to zero over ``reversal_taper`` radians of heading
+        error, centred ``reversal_hysteresis`` past half a turn on the far side of the
+        ``previous`` command's turn (the optional lag of :func:`filter_bank_command`
+        comes after).
 
     Examples
     --------
