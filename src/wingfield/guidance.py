@@ -670,9 +670,9 @@ def bank_command(
         it is the law of the module docstring: the error loses ``course_dead_zone`` and is
         multiplied by ``confidence``, the bank loses ``bank_dead_zone`` (stretched back to
         ``max_bank``) and is tapered to zero over ``reversal_taper`` radians of heading
-        error, centred ``reversal_hysteresis`` past half a turn on the far side of the
-        ``previous`` command's turn (the optional lag of :func:`filter_bank_command`
-        comes after).
+        error on either side of a zero that lies ``reversal_hysteresis`` past half a
+        turn, on the far side of the ``previous`` command's turn (the optional lag of
+        :func:`filter_bank_command` comes after).
 
     Examples
     --------
