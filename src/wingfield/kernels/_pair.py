@@ -34,7 +34,9 @@ __all__ = [
     "closing_sine",
     "finite_or_zero",
     "guided_pair",
+    "guided_unit_pair",
     "half_pi_sine",
+    "projected_pair",
     "tie_break_position",
     "unit_pair",
     "wrap_scalar",
@@ -156,6 +158,27 @@ def unit_pair(
     dot = qx * wx + qy * wy
     cross = qx * wy - qy * wx
     product = distance_squared * length_squared
+    return projected_pair(
+        dot, cross, wx, wy, length_squared, product, moving, k_rep0, gamma, gradient
+    )
+
+
+@njit(cache=True, inline="always")
+def projected_pair(
+    dot: float,
+    cross: float,
+    wx: float,
+    wy: float,
+    length_squared: float,
+    product: float,
+    moving: bool,
+    k_rep0: float,
+    gamma: float,
+    gradient: bool,
+) -> tuple[float, float]:
+    """:func:`unit_pair` from its projections: ``dot = q . w``, ``cross = q_x w_y - q_y w_x``,
+    ``length_squared = |w|^2`` and ``product = |q|^2 |w|^2``, with ``w`` along the relative
+    velocity (``-q`` where it is zero: ``moving`` false)."""
     valid = moving & (product >= _SMALLEST_NORMAL)
     # |dot| <= sqrt(product) (Cauchy-Schwarz): |xi| exceeds 1 by rounding at most
     xi = -dot / math.sqrt(product if valid else 1.0) if valid else 0.0
@@ -268,12 +291,49 @@ def guided_pair(
     are applied as in the numpy guidance. The pair of a body with itself
     (``rel_pos = rel_vel = 0``) gives exactly zero.
     """
-    px, py = tie_break_position(px, py, vx, vy, band * b)
     inverse_b = 1.0 / b
-    force_x, force_y = unit_pair(px * inverse_b, py * inverse_b, vx, vy, k_rep0, gamma, gradient)
+    force_x, force_y = guided_unit_pair(
+        px * inverse_b, py * inverse_b, vx, vy, band, k_rep0, gamma, gradient
+    )
     scale = max(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
     multiplier = inverse_b * scale
     return finite_or_zero(force_x * multiplier), finite_or_zero(force_y * multiplier)
+
+
+@njit(cache=True, inline="always")
+def guided_unit_pair(
+    qx: float,
+    qy: float,
+    vx: float,
+    vy: float,
+    band: float,
+    k_rep0: float,
+    gamma: float,
+    gradient: bool,
+) -> tuple[float, float]:
+    """:func:`unit_pair` with the head-on tie-break, at ``q = rel_pos / b``.
+
+    The tie-break moves a closing UAV whose lateral offset lies inside the band to the
+    band's right-hand edge, perpendicular to the relative velocity: ``q . v`` stays, and
+    ``q_x v_y - q_y v_x`` (the lateral offset times ``|v|``) becomes ``band |v|``; the
+    field needs nothing else (``|q'|^2 |v|^2 = dot^2 + cross^2``). So the tie-break costs
+    one square root and no division, where shifting the position costs one of each
+    (:func:`tie_break_position`, equal to rounding). ``band = 0`` is the plain field.
+    """
+    speed_squared = vx * vx + vy * vy
+    moving = speed_squared > 0.0
+    wx = vx if moving else -qx
+    wy = vy if moving else -qy
+    dot = qx * wx + qy * wy
+    cross = qx * wy - qy * wx
+    inside = moving & (dot < 0.0) & (cross * cross < band * band * speed_squared)
+    cross = band * math.sqrt(speed_squared) if inside else cross
+    length_squared = speed_squared if moving else qx * qx + qy * qy
+    # moving: |q'|^2 |v|^2 = dot^2 + cross^2; still: w = -q, so this is |q|^4 as well
+    product = dot * dot + cross * cross
+    return projected_pair(
+        dot, cross, wx, wy, length_squared, product, moving, k_rep0, gamma, gradient
+    )
 
 
 @njit(cache=True, inline="always")

@@ -432,7 +432,8 @@ def _swarm_step_source(
     sum_x = pair_sums[0]
     sum_y = pair_sums[1]
     slot_of = np.empty(count if symmetric else 0, dtype=np.int64)
-    if symmetric and included > 0:
+    # (the pairs are skipped altogether when the shared law has no repulsion)
+    if symmetric and included > 0 and params[order[0], _step.P_REPEL] != 0.0:
         for slot in range(included):
             slot_of[order[slot]] = slot
             sum_x[slot] = 0.0
