@@ -180,18 +180,47 @@ def agent_force(
                 own_x, own_y, own_vx, own_vy, body_x, body_y, body_vx, body_vy,
                 body_radius, body_cutoff_squared, k_rep0, gamma, gradient, band, reference,
             )  # fmt: skip
-        for obstacle in range(obstacle_position.shape[0]):
-            dx = own_x - obstacle_position[obstacle, 0]
-            dy = own_y - obstacle_position[obstacle, 1]
-            fx, fy = guided_pair(
-                dx, dy, own_vx - obstacle_velocity[obstacle, 0],
-                own_vy - obstacle_velocity[obstacle, 1], obstacle_radius[obstacle],
-                k_rep0, gamma, gradient, band, reference,
-            )  # fmt: skip
-            near = dx * dx + dy * dy <= obstacle_cutoff_squared[obstacle]
-            push_x += fx if near else 0.0
-            push_y += fy if near else 0.0
+        fx, fy = obstacle_repulsion(
+            own_x, own_y, own_vx, own_vy, obstacle_position, obstacle_velocity,
+            obstacle_radius, obstacle_cutoff_squared, row,
+        )  # fmt: skip
+        push_x += fx
+        push_y += fy
     return pull_x + push_x, pull_y + push_y
+
+
+@njit(cache=True, inline="always")
+def obstacle_repulsion(
+    own_x: float,
+    own_y: float,
+    own_vx: float,
+    own_vy: float,
+    obstacle_position: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    obstacle_cutoff_squared: FloatArray,
+    row: FloatArray,
+) -> tuple[float, float]:
+    """The guided repulsion of the obstacles (within their cutoff) on one agent."""
+    k_rep0 = row[P_K_REP0]
+    gamma = row[P_GAMMA]
+    gradient = row[P_GRADIENT] != 0.0
+    band = row[P_BAND]
+    reference = row[P_REFERENCE_RADIUS]
+    push_x = 0.0
+    push_y = 0.0
+    for obstacle in range(obstacle_position.shape[0]):
+        dx = own_x - obstacle_position[obstacle, 0]
+        dy = own_y - obstacle_position[obstacle, 1]
+        fx, fy = guided_pair(
+            dx, dy, own_vx - obstacle_velocity[obstacle, 0],
+            own_vy - obstacle_velocity[obstacle, 1], obstacle_radius[obstacle],
+            k_rep0, gamma, gradient, band, reference,
+        )  # fmt: skip
+        near = dx * dx + dy * dy <= obstacle_cutoff_squared[obstacle]
+        push_x += fx if near else 0.0
+        push_y += fy if near else 0.0
+    return push_x, push_y
 
 
 @njit(cache=True, inline="always")
@@ -247,7 +276,7 @@ def bank_from_force(
         The command to hold over the step [rad] and the new low-passed unit vector; the
         new memory is ``(command, east, north)``.
     """
-    size = math.hypot(force_x, force_y)
+    size = vector_length(force_x, force_y)
     course_command = math.atan2(force_y, force_x)
     if not size > 0.0:
         course_command = math.atan2(vy, vx)
@@ -265,12 +294,12 @@ def bank_from_force(
     confidence = 1.0
     fraction = row[P_FORCE_CONFIDENCE]
     if fraction != 0.0:
-        reference = fraction * math.hypot(attraction_x, attraction_y)
+        reference = fraction * vector_length(attraction_x, attraction_y)
         ratio = size / reference if reference > 0.0 else 1.0
         steady = row[P_STEADY_DIRECTION]
         trusted = 0.0
         if steady < 1.0:
-            steadiness = min(math.hypot(east, north), 1.0)
+            steadiness = min(vector_length(east, north), 1.0)
             trusted = min(1.0, max(0.0, (steadiness - steady) / (1.0 - steady)))
         confidence = max(min(1.0, ratio), trusted)
     error = wrap_scalar(course_command - course)

@@ -46,7 +46,7 @@ from wingfield.kernels._step import (
     arrival,
     attraction_force,
     bank_from_force,
-    repulsion_range,
+    obstacle_repulsion,
     segment_distance,
 )
 from wingfield.kernels.cutoff import cutoff_radius
@@ -333,6 +333,49 @@ def _separation_scan(
     closest_ratio[agent] = best
 
 
+@njit(cache=True, inline="always")
+def _ranged_repulsion(
+    own_x: float,
+    own_y: float,
+    own_vx: float,
+    own_vy: float,
+    first: int,
+    last: int,
+    body_x: FloatArray,
+    body_y: FloatArray,
+    body_vx: FloatArray,
+    body_vy: FloatArray,
+    body_radius: FloatArray,
+    body_cutoff_squared: FloatArray,
+    row: FloatArray,
+) -> tuple[float, float]:
+    """The guided repulsion of the bodies in slots ``first:last`` (within their cutoff).
+
+    Indexed with unsigned integers into the whole arrays: no array views (each would
+    cost an atomic reference count) and no negative-index wraparound, so the loop
+    vectorises with contiguous loads.
+    """
+    k_rep0 = row[_step.P_K_REP0]
+    gamma = row[_step.P_GAMMA]
+    gradient = row[_step.P_GRADIENT] != 0.0
+    band = row[_step.P_BAND]
+    reference = row[_step.P_REFERENCE_RADIUS]
+    push_x = 0.0
+    push_y = 0.0
+    for index in range(max(0, last - first)):
+        other = np.uint64(first + index)
+        dx = own_x - body_x[other]
+        dy = own_y - body_y[other]
+        fx, fy = guided_pair(
+            dx, dy, own_vx - body_vx[other], own_vy - body_vy[other], body_radius[other],
+            k_rep0, gamma, gradient, band, reference,
+        )  # fmt: skip
+        near = dx * dx + dy * dy <= body_cutoff_squared[other]
+        push_x += fx if near else 0.0
+        push_y += fy if near else 0.0
+    return push_x, push_y
+
+
 def _swarm_step_source(
     position: FloatArray,
     course: FloatArray,
@@ -468,21 +511,21 @@ def _swarm_step_source(
                         first = ranges[agent, near_row, 0]
                         if near_row == 1:
                             first = max(first, slot + 1)
-                        last = max(first, ranges[agent, near_row, 1])
-                        other_x = body_x[first:last]
-                        other_y = body_y[first:last]
-                        other_vx = body_vx[first:last]
-                        other_vy = body_vy[first:last]
-                        other_cutoff_squared = body_cutoff_squared[first:last]
-                        for index in range(last - first):
-                            dx = own_x - other_x[index]
-                            dy = own_y - other_y[index]
+                        count_near = max(0, ranges[agent, near_row, 1] - first)
+                        # indices into the whole arrays: slices would cost a reference
+                        # count each (atomic, and shared by the threads)
+                        for index in range(count_near):
+                            # unsigned: no negative-index wraparound, so the loads stay
+                            # contiguous vector loads
+                            other = np.uint64(first + index)
+                            dx = own_x - body_x[other]
+                            dy = own_y - body_y[other]
                             fx, fy = guided_pair(
-                                dx, dy, own_vx - other_vx[index], own_vy - other_vy[index],
+                                dx, dy, own_vx - body_vx[other], own_vy - body_vy[other],
                                 shared_radius, k_rep0, gamma, gradient, band, reference,
                             )  # fmt: skip
                             distance_squared = dx * dx + dy * dy
-                            near = (distance_squared <= other_cutoff_squared[index]) & (
+                            near = (distance_squared <= body_cutoff_squared[other]) & (
                                 distance_squared <= own_cutoff_squared
                             )
                             fx = fx if near else 0.0
@@ -491,7 +534,7 @@ def _swarm_step_source(
                             push_y += fy
                             scratch_x[index] = fx
                             scratch_y[index] = fy
-                        for index in range(last - first):
+                        for index in range(count_near):
                             sum_x[first + index] -= scratch_x[index]
                             sum_y[first + index] -= scratch_y[index]
                     sum_x[slot] += push_x
@@ -510,41 +553,48 @@ def _swarm_step_source(
                     closest_ratio,
                 )  # fmt: skip
         if active[agent]:
-            # with ranges, agent_force sees no bodies (attraction and obstacles only)
-            seen = 0 if use_ranges else included
-            force_x, force_y = agent_force(
-                position[agent, 0], position[agent, 1], velocity[agent, 0],
-                velocity[agent, 1], goal[agent, 0], goal[agent, 1], params[agent],
-                body_x[:seen], body_y[:seen], body_vx[:seen], body_vy[:seen],
-                body_radius[:seen], body_cutoff_squared[:seen], obstacle_position,
-                obstacle_velocity, obstacle_radius, obstacle_cutoff_squared, use_grid,
-                cell_start, origin_x, origin_y, cell_size, columns, rows,
-            )  # fmt: skip
             row = params[agent]
-            if symmetric and row[_step.P_REPEL] != 0.0:
-                force_x += sum_x[slot_of[agent]]
-                force_y += sum_y[slot_of[agent]]
-            elif use_ranges and row[_step.P_REPEL] != 0.0:
-                for near_row in range(ranges.shape[1]):
-                    first = ranges[agent, near_row, 0]
-                    last = ranges[agent, near_row, 1]
-                    push_x, push_y = repulsion_range(
-                        position[agent, 0], position[agent, 1], velocity[agent, 0],
-                        velocity[agent, 1], body_x[first:last], body_y[first:last],
-                        body_vx[first:last], body_vy[first:last], body_radius[first:last],
-                        body_cutoff_squared[first:last], row[_step.P_K_REP0],
-                        row[_step.P_GAMMA], row[_step.P_GRADIENT] != 0.0, row[_step.P_BAND],
-                        row[_step.P_REFERENCE_RADIUS],
+            own_x = position[agent, 0]
+            own_y = position[agent, 1]
+            own_vx = velocity[agent, 0]
+            own_vy = velocity[agent, 1]
+            pull_x, pull_y = attraction_force(own_x, own_y, goal[agent, 0], goal[agent, 1], row)
+            if use_ranges:
+                # the bodies come from the ranges (or the pair pass); no array views here:
+                # each would cost an atomic reference count, shared by the threads
+                force_x = pull_x
+                force_y = pull_y
+                if row[_step.P_REPEL] != 0.0:
+                    push_x, push_y = obstacle_repulsion(
+                        own_x, own_y, own_vx, own_vy, obstacle_position, obstacle_velocity,
+                        obstacle_radius, obstacle_cutoff_squared, row,
                     )  # fmt: skip
                     force_x += push_x
                     force_y += push_y
-            pull_x, pull_y = attraction_force(
-                position[agent, 0], position[agent, 1], goal[agent, 0], goal[agent, 1],
-                params[agent],
-            )  # fmt: skip
+                    if symmetric:
+                        force_x += sum_x[slot_of[agent]]
+                        force_y += sum_y[slot_of[agent]]
+                    else:
+                        for near_row in range(ranges.shape[1]):
+                            push_x, push_y = _ranged_repulsion(
+                                own_x, own_y, own_vx, own_vy, ranges[agent, near_row, 0],
+                                ranges[agent, near_row, 1], body_x, body_y, body_vx,
+                                body_vy, body_radius, body_cutoff_squared, row,
+                            )  # fmt: skip
+                            force_x += push_x
+                            force_y += push_y
+            else:
+                force_x, force_y = agent_force(
+                    own_x, own_y, own_vx, own_vy, goal[agent, 0], goal[agent, 1], row,
+                    body_x[:included], body_y[:included], body_vx[:included],
+                    body_vy[:included], body_radius[:included],
+                    body_cutoff_squared[:included], obstacle_position, obstacle_velocity,
+                    obstacle_radius, obstacle_cutoff_squared, use_grid, cell_start,
+                    origin_x, origin_y, cell_size, columns, rows,
+                )  # fmt: skip
             command[agent], east, north = bank_from_force(
                 force_x, force_y, pull_x, pull_y, velocity[agent, 0], velocity[agent, 1],
-                course[agent], airspeed[agent], params[agent], memory[agent, M_BANK],
+                course[agent], airspeed[agent], row, memory[agent, M_BANK],
                 memory[agent, M_FORCE_EAST], memory[agent, M_FORCE_NORTH], gravity,
             )  # fmt: skip
             memory[agent, M_BANK] = command[agent]
