@@ -135,6 +135,9 @@ _REPULSION_COLUMNS = [
     _step.P_BAND,
     _step.P_REFERENCE_RADIUS,
 ]
+#: Rows of the model step's state in ``_advance_block``.
+_X, _Y, _HEADING, _PHI, _RATE, _HELD, _STEP_LENGTH, _TURN_SCALE, _COS, _SIN, _TAN = range(11)
+_STATE_ROWS = 11
 #: An empty cell table, for agent_force when it is given no bodies.
 _NO_CELLS = np.zeros(2, dtype=np.int64)
 #: The skin of the neighbour ranges, in steps of the fastest agent: they are rebuilt
@@ -198,54 +201,63 @@ def _advance_block(
                     transition, substeps, substep, gravity,
                 )  # fmt: skip
     else:
-        # substeps outside, agents inside: the inner loop vectorises across agents
-        x = old_x.copy()
-        y = old_y.copy()
-        heading = course[first:last].copy()
-        phi = bank[first:last].copy()
-        rate = roll_rate[first:last].copy()
-        held = command[first:last]
-        step_length = np.empty(size)
-        turn_scale = np.empty(size)
-        cos_heading = np.empty(size)
-        sin_heading = np.empty(size)
-        tan_bank = np.empty(size)
+        # substeps outside, agents inside: the inner loop vectorises across agents. The
+        # state lives in the rows of one array: with separate arrays the compiler cannot
+        # rule out that they overlap, and leaves the loop scalar (7x slower)
+        state = np.empty((_STATE_ROWS, size))
         for slot in range(size):
             agent = first + slot
-            step_length[slot] = airspeed[agent] * substep
-            turn_scale[slot] = gravity / airspeed[agent] * substep
-            cos_heading[slot] = math.cos(heading[slot])
-            sin_heading[slot] = math.sin(heading[slot])
-            tan_bank[slot] = bank_tangent(phi[slot])
+            state[_X, slot] = old_x[slot]
+            state[_Y, slot] = old_y[slot]
+            state[_HEADING, slot] = course[agent]
+            state[_PHI, slot] = bank[agent]
+            state[_RATE, slot] = roll_rate[agent]
+            state[_HELD, slot] = command[agent]
+            state[_STEP_LENGTH, slot] = airspeed[agent] * substep
+            state[_TURN_SCALE, slot] = gravity / airspeed[agent] * substep
+            state[_COS, slot] = math.cos(course[agent])
+            state[_SIN, slot] = math.sin(course[agent])
+            state[_TAN, slot] = bank_tangent(bank[agent])
         for _ in range(substeps):
             for slot in range(size):
-                error = phi[slot] - held[slot]
-                new_error = m00 * error + m01 * rate[slot]
-                rate[slot] = m10 * error + m11 * rate[slot]
-                phi[slot] = held[slot] + new_error
-                new_tan = bank_tangent(phi[slot])
-                turn = 0.5 * (tan_bank[slot] + new_tan) * turn_scale[slot]
+                phi = state[_PHI, slot]
+                held = state[_HELD, slot]
+                rate = state[_RATE, slot]
+                error = phi - held
+                new_error = m00 * error + m01 * rate
+                state[_RATE, slot] = m10 * error + m11 * rate
+                phi = held + new_error
+                state[_PHI, slot] = phi
+                new_tan = bank_tangent(phi)
+                turn = 0.5 * (state[_TAN, slot] + new_tan) * state[_TURN_SCALE, slot]
                 half_sin, half_cos, sinc = small_sin_cos_sinc(0.5 * turn)
-                chord = step_length[slot] * sinc
+                chord = state[_STEP_LENGTH, slot] * sinc
                 # the chord runs along the heading plus half the turn; then it turns fully
-                c = cos_heading[slot]
-                s = sin_heading[slot]
+                c = state[_COS, slot]
+                s = state[_SIN, slot]
                 direction_cos = c * half_cos - s * half_sin
                 direction_sin = s * half_cos + c * half_sin
-                x[slot] += chord * direction_cos
-                y[slot] += chord * direction_sin
-                cos_heading[slot] = direction_cos * half_cos - direction_sin * half_sin
-                sin_heading[slot] = direction_sin * half_cos + direction_cos * half_sin
-                heading[slot] = heading[slot] + turn
-                tan_bank[slot] = new_tan
+                state[_X, slot] += chord * direction_cos
+                state[_Y, slot] += chord * direction_sin
+                state[_COS, slot] = direction_cos * half_cos - direction_sin * half_sin
+                state[_SIN, slot] = direction_sin * half_cos + direction_cos * half_sin
+                state[_HEADING, slot] += turn
+                state[_TAN, slot] = new_tan
+        x = state[_X]
+        y = state[_Y]
+        heading = state[_HEADING]
+        phi_row = state[_PHI]
+        rate_row = state[_RATE]
+        cos_heading = state[_COS]
+        sin_heading = state[_SIN]
         for slot in range(size):
             agent = first + slot
             if active[agent]:
                 position[agent, 0] = x[slot]
                 position[agent, 1] = y[slot]
                 course[agent] = wrap_scalar(heading[slot])
-                bank[agent] = phi[slot]
-                roll_rate[agent] = rate[slot]
+                bank[agent] = phi_row[slot]
+                roll_rate[agent] = rate_row[slot]
                 # the rotated heading's cosine and sine: cos(course) to a few ulps
                 velocity[agent, 0] = airspeed[agent] * cos_heading[slot]
                 velocity[agent, 1] = airspeed[agent] * sin_heading[slot]
