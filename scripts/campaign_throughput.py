@@ -47,9 +47,14 @@ def _wrap(angle: float) -> float:
 
 
 def _cauchy(dx: float, dy: float, vx: float, vy: float, b: float, p: GuidanceParams):
-    """Gradient-form Cauchy force with the head-on tie-break, one body (math module)."""
+    """Gradient-form Cauchy force with the head-on tie-break and the near boost, one body
+    (math module)."""
     speed = math.hypot(vx, vy)
     distance = math.hypot(dx, dy)
+    # the near boost, from the distance before the tie-break
+    reach = p.near_reach * p.near_reach
+    near = (reach - (distance / b) ** 2) / (reach - 1.0)
+    lift = 1.0 + p.near_boost * max(0.0, min(1.0, near))
     if speed > 0.0:
         theta = math.atan2(vy, vx)
     elif distance > 0.0:
@@ -79,7 +84,7 @@ def _cauchy(dx: float, dy: float, vx: float, vy: float, b: float, p: GuidancePar
     u = 1.0 + p.gamma * (xs * xs + ys * ys)
     amplitude = 2.0 * k_rep / u
     along, across = (xs / u) / a, (ys / u) / b
-    scale = max(1.0, b / p.reference_radius) if p.reference_radius > 0.0 else 1.0
+    scale = lift * (max(1.0, b / p.reference_radius) if p.reference_radius > 0.0 else 1.0)
     return (
         scale * amplitude * (along * c + across * s),
         scale * amplitude * (along * s - across * c),

@@ -20,6 +20,7 @@ from wingfield.guidance import (
     guidance_commands,
     guidance_step,
     initial_guidance_memory,
+    near_lift,
     repulsive_force,
     right_of_way_position,
     track_force_direction,
@@ -407,7 +408,8 @@ def test_head_on_lone_uav_turns_right_and_passes_with_the_obstacle_on_its_left()
 
 
 def test_head_on_without_tie_break_flies_into_the_obstacle() -> None:
-    params = GuidanceParams(head_on_tie_break=False)
+    # the paper's field alone (the near boost holds this UAV 32 m off, but head-on still)
+    params = GuidanceParams(head_on_tie_break=False, near_boost=0.0)
     agent = AgentSpec(
         id="uav",
         start=(0.0, 0.0),
@@ -515,6 +517,47 @@ def test_masked_bodies_and_method_none_exert_no_force() -> None:
     )
 
 
+def test_near_boost_multiplies_the_repulsion_near_a_body_and_nothing_beyond() -> None:
+    boosted = replace(DEFAULT, near_boost=4.0, near_reach=2.0)
+    plain = replace(DEFAULT, near_boost=0.0)
+    rng = np.random.default_rng(11)
+    distance = np.array([0.5, 1.0, 1.5, 1.99, 2.01, 2.5, 10.0]) * 30.0
+    bearing = rng.uniform(-np.pi, np.pi, distance.size)
+    rel_pos = distance[:, None] * np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)
+    rel_vel = rng.normal(0.0, 15.0, rel_pos.shape)
+    ones = np.ones(distance.size, dtype=bool)
+    radius = np.full(distance.size, 30.0)
+    # one body for each UAV: the pair axis of length 1
+    with_boost = repulsive_force(
+        rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None], boosted
+    )
+    without = repulsive_force(
+        rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None], plain
+    )
+    lift = near_lift(rel_pos, radius, boosted)
+    # within b the full factor, linear in the squared distance to 1 at near_reach b
+    np.testing.assert_allclose(lift[:2], 5.0)
+    np.testing.assert_allclose(lift[2], 1.0 + 4.0 * (4.0 - 2.25) / 3.0)
+    assert 1.0 < lift[3] < 1.06
+    np.testing.assert_array_equal(lift[4:], 1.0)
+    np.testing.assert_allclose(with_boost, without * lift[:, None], rtol=1e-13)
+    np.testing.assert_array_equal(with_boost[4:], without[4:])
+    # the factor depends on the distance alone: the pair force stays odd
+    np.testing.assert_allclose(
+        repulsive_force(-rel_pos, -rel_vel, radius, ones, boosted),
+        -repulsive_force(rel_pos, rel_vel, radius, ones, boosted),
+        rtol=1e-13,
+        atol=1e-15,
+    )
+    # no boost, and the Khatib method, leave the factor at 1
+    np.testing.assert_array_equal(near_lift(rel_pos, radius, plain), 1.0)
+    khatib = replace(boosted, method="khatib")
+    np.testing.assert_array_equal(
+        repulsive_force(rel_pos, rel_vel, radius, ones, khatib),
+        repulsive_force(rel_pos, rel_vel, radius, ones, replace(khatib, near_boost=0.0)),
+    )
+
+
 def test_khatib_method_repels_only_within_its_influence_distance() -> None:
     params = replace(DEFAULT, method="khatib")
     near = repulsive_force(
@@ -559,6 +602,10 @@ def test_guidance_is_finite_for_coincident_bodies_and_zero_relative_velocity() -
         ("tie_break_band", -0.1),
         ("khatib_influence", 1.0),
         ("reference_radius", float("inf")),
+        ("near_boost", -1.0),
+        ("near_boost", float("nan")),
+        ("near_reach", 1.0),
+        ("near_reach", 11.0),
     ],
 )
 def test_guidance_params_reject_bad_values(field: str, value: object) -> None:

@@ -108,7 +108,8 @@ def test_all_pairs_force_equals_the_guidance_repulsion(tie_break: bool) -> None:
     position[0, 1] = position[0, 0] + [200.0, 0.0]
     velocity[0, 0], velocity[0, 1] = [15.0, 0.0], [-15.0, 0.0]
     position[1, 3] = position[1, 2]
-    params = GuidanceParams(head_on_tie_break=tie_break)
+    # all_pairs_force is the field with the tie-break and the scaling, not the near boost
+    params = GuidanceParams(head_on_tie_break=tie_break, near_boost=0.0)
     expected = _guidance_repulsion(position, velocity, radius, params)
     got = kernels_field.all_pairs_force(
         position,
@@ -182,7 +183,7 @@ def _degenerate_swarm() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("tie_break", [False, True])
 def test_all_pairs_force_degenerate_swarm(form: str, tie_break: bool) -> None:
     position, velocity, radius = _degenerate_swarm()
-    params = GuidanceParams(head_on_tie_break=tie_break, form=form)
+    params = GuidanceParams(head_on_tie_break=tie_break, form=form, near_boost=0.0)
     expected = _guidance_repulsion(position, velocity, radius, params)
     got = kernels_field.all_pairs_force(
         position,
@@ -286,7 +287,16 @@ def _crowd(
     ("seed", "n_agents", "n_obstacles", "params"),
     [
         (1, 2, 1, GuidanceParams()),
-        (4, 6, 2, GuidanceParams(form="paper", attraction="linear", head_on_tie_break=False)),
+        # without the near boost: with it this crowd is chaotic (ulps grow to metres over
+        # the flight); the step-by-step test flies it with the boost
+        (
+            4,
+            6,
+            2,
+            GuidanceParams(
+                form="paper", attraction="linear", head_on_tie_break=False, near_boost=0.0
+            ),
+        ),
         (5, 5, 2, GuidanceParams(method="none")),
         (7, 4, 1, GuidanceParams(jitter_suppression=False)),
         (8, 4, 2, GuidanceParams(command_filter_time=0.0, reversal_taper=0.5)),
@@ -335,6 +345,15 @@ def _assert_every_step_equal(scenario: Scenario, tolerance: float | None = None)
         (3, 12, 4, GuidanceParams(), None),
         (3, 12, 4, GuidanceParams(), 1e-3),
         (6, 6, 3, GuidanceParams(reference_radius=0.0, k_rep0=45.0, gamma=0.5), 1e-3),
+        # the near boost with the paper form, and a wider boost
+        (
+            4,
+            6,
+            2,
+            GuidanceParams(form="paper", attraction="linear", head_on_tie_break=False),
+            None,
+        ),
+        (5, 6, 2, GuidanceParams(near_boost=8.0, near_reach=3.0), 1e-3),
     ],
 )
 def test_every_compiled_step_equals_the_numpy_step_in_dense_crowds(
@@ -609,6 +628,11 @@ def test_each_pair_once_gives_the_same_steps_as_each_agent_its_own_pairs() -> No
     once = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
     twice = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
     assert once.uniform
+    # some pairs start within the near boost's reach: the boost is part of the odd pair
+    gap = np.linalg.norm(once.position[:, None] - once.position[None], axis=-1)
+    reach = scenario.agents[0].guidance.near_reach * 30.0
+    assert scenario.agents[0].guidance.near_boost > 0.0
+    assert np.sum(gap[np.triu_indices(gap.shape[0], 1)] < reach) >= 5
     twice.uniform = False
     once_position, once_commands = _fly_steps(once, 30)
     twice_position, twice_commands = _fly_steps(twice, 30)

@@ -21,6 +21,17 @@ as if it were on the right-hand edge of that band, so that it passes with the bo
 left. Two UAVs that both run the law make the same choice, and so turn apart. Outside
 the band the field is the paper's.
 
+The near boost (``near_boost``, ``near_reach``). The Cauchy force of a body peaks at about
+``1.1 k_rep0 / b`` on its minor axis, barely above the bounded attraction (1 with the
+paper's ``k_rep0 = 30`` and ``b = 30 m``), so that in a crowd a UAV converging slowly on
+another, or trailing it, is held off only by a repulsion that just balances its pull to
+the goal. Near a body its repulsion is multiplied by
+``1 + near_boost clip((R^2 - r^2) / (R^2 - 1), 0, 1)``, ``r = |rel_pos| / b``,
+``R = near_reach``: ``1 + near_boost`` within ``b``, falling to 1 at ``R b``, the paper's
+field beyond. The factor depends on the distance alone, so the pair force stays odd
+(``F(-p, -v) = -F(p, v)``) and far away nothing changes (the compiled engine's cutoff
+lies about 53 b out). Measured on random traffic of 1000 UAVs, see the performance notes.
+
 Jitter suppression (``jitter_suppression``, on by default; the paper's stated limit). In
 dense traffic the raw law chatters between the bank limits, step after step, and weaves in
 small S-turns. Three causes, and one stage for each, all applied per UAV to quantities of
@@ -130,6 +141,7 @@ __all__ = [
     "guidance_commands",
     "guidance_step",
     "initial_guidance_memory",
+    "near_lift",
     "repulsive_force",
     "right_of_way_position",
     "track_force_direction",
@@ -143,6 +155,9 @@ METHODS: tuple[str, ...] = ("cauchy", "khatib", "none")
 #: Contours of the Cauchy field: the paper's velocity-adaptive ellipse, or circles of its
 #: semi-minor axis (a = b) or of its semi-major axis (b = a).
 CONTOURS: tuple[str, ...] = ("ellipse", "circular", "circular-major")
+#: The largest ``near_reach`` (in units of ``b``): the boost stays well inside the
+#: compiled engine's cutoff (about 53 b with the defaults), which bounds the far field.
+MAX_NEAR_REACH = 10.0
 #: Attraction laws: the linear pull capped in size, the literal linear pull of eq. 5, or
 #: Nelson's straight-line vector field from the start to the goal.
 ATTRACTIONS: tuple[str, ...] = ("bounded", "linear", "path")
@@ -216,6 +231,13 @@ class GuidanceParams:
         so that the largest bank is still ``max_bank``.
     command_filter_time : float
         [s] Time constant of the optional lag on the bank command (0: none).
+    near_boost : float
+        Extra factor on a body's repulsion near it (Cauchy method): the force is
+        multiplied by ``1 + near_boost`` within ``b`` of the body, by a factor that
+        falls linearly in the squared distance to 1 at ``near_reach * b``, and is
+        unchanged beyond (0: the paper's field everywhere). See the module docstring.
+    near_reach : float
+        Where the near boost ends, in units of ``b``; in ``(1, 10]``.
     reference_radius : float
         [m] The repulsion of a body whose ``b`` exceeds this is multiplied by
         ``b / reference_radius``, so that its peak on the minor axis is never weaker than
@@ -252,6 +274,8 @@ class GuidanceParams:
     steady_direction: float = 0.99
     bank_dead_zone: float = math.radians(2.0)
     command_filter_time: float = 0.0
+    near_boost: float = 4.0
+    near_reach: float = 2.0
 
     def __post_init__(self) -> None:
         require_choice("method", self.method, METHODS)
@@ -266,8 +290,13 @@ class GuidanceParams:
             "reference_radius",
             "command_filter_time",
             "force_confidence",
+            "near_boost",
         ):
             require_non_negative(name, getattr(self, name))
+        if not 1.0 < self.near_reach <= MAX_NEAR_REACH:
+            raise ValueError(
+                f"near_reach must lie in (1, {MAX_NEAR_REACH:g}], got {self.near_reach!r}"
+            )
         if self.khatib_influence <= 1.0 or not math.isfinite(self.khatib_influence):
             raise ValueError(
                 f"khatib_influence must be finite and above 1, got {self.khatib_influence!r}"
@@ -397,6 +426,43 @@ def right_of_way_position(
     return result
 
 
+def near_lift(rel_pos: ArrayLike, b: ArrayLike, params: GuidanceParams) -> FloatArray:
+    """The factor on a body's repulsion near it (``near_boost``).
+
+    Parameters
+    ----------
+    rel_pos : array_like, shape (..., 2)
+        ``p_uav - p_body`` [m] (before the head-on tie-break).
+    b : array_like, shape (...)
+        The body's protected radius [m].
+    params : GuidanceParams
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``1 + near_boost clip((R^2 - r^2) / (R^2 - 1), 0, 1)`` with ``r = |rel_pos| / b``
+        and ``R = near_reach``: ``1 + near_boost`` within ``b``, falling to 1 at
+        ``R b`` and 1 beyond.
+
+    Examples
+    --------
+    >>> p = GuidanceParams(near_boost=1.0, near_reach=2.0)
+    >>> near_lift([[15.0, 0.0], [45.0, 0.0], [90.0, 0.0]], 30.0, p).tolist()
+    [2.0, 1.5833333333333335, 1.0]
+    """
+    pos = as_vectors(rel_pos, "rel_pos")
+    radius = np.asarray(b, dtype=np.float64)
+    shape = np.broadcast_shapes(pos.shape[:-1], radius.shape)
+    if params.near_boost == 0.0:
+        return np.ones(shape)
+    scaled = pos / radius[..., None]
+    squared = np.sum(scaled * scaled, axis=-1)
+    reach = params.near_reach * params.near_reach
+    near = np.clip((reach - squared) / (reach - 1.0), 0.0, 1.0)
+    result: FloatArray = np.broadcast_to(1.0 + params.near_boost * near, shape)
+    return np.array(result)
+
+
 def repulsive_force(
     rel_pos: ArrayLike,
     rel_vel: ArrayLike,
@@ -435,6 +501,7 @@ def repulsive_force(
             gain=params.khatib_gain * radius**3,
         )
     else:
+        lift = near_lift(pos, radius, params)
         if params.head_on_tie_break and params.tie_break_band > 0.0:
             pos = right_of_way_position(pos, vel, radius, params.tie_break_band)
         if params.contours != "ellipse":
@@ -458,6 +525,7 @@ def repulsive_force(
                 gamma=params.gamma,
                 form=params.form,  # type: ignore[arg-type]
             )
+        forces = forces * lift[..., None]
     if params.reference_radius > 0.0:
         forces = forces * np.maximum(1.0, radius / params.reference_radius)[..., None]
     result: FloatArray = np.sum(np.where(counted[..., None], forces, 0.0), axis=-2)

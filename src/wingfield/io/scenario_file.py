@@ -276,6 +276,8 @@ _GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
     "steady_direction": _GuidanceKey("steady_direction", _number),
     "bank_dead_zone_deg": _GuidanceKey("bank_dead_zone", _degrees, _to_degrees),
     "command_filter_time_s": _GuidanceKey("command_filter_time", _number),
+    "near_boost": _GuidanceKey("near_boost", _number),
+    "near_reach": _GuidanceKey("near_reach", _number),
 }
 
 

@@ -260,19 +260,29 @@ def guided_pair(
     gradient: bool,
     band: float,
     reference_radius: float,
+    near_boost: float,
+    near_reach_squared: float,
+    near_slope: float,
 ) -> tuple[float, float]:
     """One body's repulsion as :func:`wingfield.guidance.repulsive_force` sees it.
 
     The head-on tie-break (``band > 0``: a UAV closing inside the band is seen at the
-    band's right-hand edge) and the reference-radius scaling (``reference_radius > 0``)
-    are applied as in the numpy guidance. The pair of a body with itself
-    (``rel_pos = rel_vel = 0``) gives exactly zero.
+    band's right-hand edge), the near boost (the force times
+    ``1 + min(near_boost, max(0, near_slope (near_reach_squared - |rel_pos|^2 / b^2)))``,
+    ``near_slope = near_boost / (near_reach_squared - 1)``, 0 for none) and the
+    reference-radius scaling (``reference_radius > 0``) are applied as in the numpy
+    guidance. The boost depends on ``|rel_pos|`` only, so the pair stays odd. The pair
+    of a body with itself (``rel_pos = rel_vel = 0``) gives exactly zero.
     """
-    px, py = tie_break_position(px, py, vx, vy, band * b)
     inverse_b = 1.0 / b
+    # the near boost, from the distance before the tie-break moves the position
+    qx = px * inverse_b
+    qy = py * inverse_b
+    lift = 1.0 + min(near_boost, max(0.0, near_slope * (near_reach_squared - (qx * qx + qy * qy))))
+    px, py = tie_break_position(px, py, vx, vy, band * b)
     force_x, force_y = unit_pair(px * inverse_b, py * inverse_b, vx, vy, k_rep0, gamma, gradient)
     scale = max(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
-    multiplier = inverse_b * scale
+    multiplier = inverse_b * scale * lift
     return finite_or_zero(force_x * multiplier), finite_or_zero(force_y * multiplier)
 
 

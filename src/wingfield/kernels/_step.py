@@ -40,7 +40,10 @@ P_DIRECTION_WEIGHT = 15  # 1 - exp(-dt / direction_filter_time) of the force-dir
 P_STEADY_DIRECTION = 16  # jitter suppression: steady_direction
 P_BANK_DEAD_ZONE = 17  # jitter suppression: dead zone on the bank command [rad] (0: off)
 P_REVERSAL_HYSTERESIS = 18  # jitter suppression: shift of the taper's zero past half a turn
-PARAMETER_COLUMNS = 19
+P_NEAR_BOOST = 19  # the repulsion's extra factor within b (0: none)
+P_NEAR_REACH_SQUARED = 20  # (near_reach)^2: where the boost has fallen to 0, in units of b^2
+P_NEAR_SLOPE = 21  # near_boost / (near_reach^2 - 1) (0: no boost)
+PARAMETER_COLUMNS = 22
 
 # columns of the per-agent guidance memory (NaN before the first command)
 M_BANK = 0  # the last bank command [rad]
@@ -81,6 +84,9 @@ def repulsion_range(
     gradient: bool,
     band: float,
     reference: float,
+    near_boost: float,
+    near_reach_squared: float,
+    near_slope: float,
 ) -> tuple[float, float]:
     """Sum of the guided repulsion of the given bodies on one agent (within their cutoff).
 
@@ -93,7 +99,8 @@ def repulsion_range(
         dy = own_y - body_y[other]
         fx, fy = guided_pair(
             dx, dy, own_vx - body_vx[other], own_vy - body_vy[other], body_radius[other],
-            k_rep0, gamma, gradient, band, reference,
+            k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+            near_slope,
         )  # fmt: skip
         near = dx * dx + dy * dy <= body_cutoff_squared[other]
         push_x += fx if near else 0.0
@@ -159,6 +166,9 @@ def agent_force(
         gradient = row[P_GRADIENT] != 0.0
         band = row[P_BAND]
         reference = row[P_REFERENCE_RADIUS]
+        near_boost = row[P_NEAR_BOOST]
+        near_reach_squared = row[P_NEAR_REACH_SQUARED]
+        near_slope = row[P_NEAR_SLOPE]
         if use_grid:
             column = min(columns - 1, max(0, int((own_x - origin_x) / cell_size)))
             cell_row = min(rows - 1, max(0, int((own_y - origin_y) / cell_size)))
@@ -172,6 +182,7 @@ def agent_force(
                     own_x, own_y, own_vx, own_vy, body_x[first:last], body_y[first:last],
                     body_vx[first:last], body_vy[first:last], body_radius[first:last],
                     body_cutoff_squared[first:last], k_rep0, gamma, gradient, band, reference,
+                    near_boost, near_reach_squared, near_slope,
                 )  # fmt: skip
                 push_x += fx
                 push_y += fy
@@ -179,6 +190,7 @@ def agent_force(
             push_x, push_y = repulsion_range(
                 own_x, own_y, own_vx, own_vy, body_x, body_y, body_vx, body_vy,
                 body_radius, body_cutoff_squared, k_rep0, gamma, gradient, band, reference,
+                near_boost, near_reach_squared, near_slope,
             )  # fmt: skip
         for obstacle in range(obstacle_position.shape[0]):
             dx = own_x - obstacle_position[obstacle, 0]
@@ -186,7 +198,8 @@ def agent_force(
             fx, fy = guided_pair(
                 dx, dy, own_vx - obstacle_velocity[obstacle, 0],
                 own_vy - obstacle_velocity[obstacle, 1], obstacle_radius[obstacle],
-                k_rep0, gamma, gradient, band, reference,
+                k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+                near_slope,
             )  # fmt: skip
             near = dx * dx + dy * dy <= obstacle_cutoff_squared[obstacle]
             push_x += fx if near else 0.0

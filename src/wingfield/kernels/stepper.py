@@ -121,6 +121,10 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
     row[_step.P_STEADY_DIRECTION] = params.steady_direction
     row[_step.P_BANK_DEAD_ZONE] = params.bank_dead_zone if jitter else 0.0
     row[_step.P_REVERSAL_HYSTERESIS] = params.reversal_hysteresis if jitter else 0.0
+    reach_squared = params.near_reach * params.near_reach
+    row[_step.P_NEAR_BOOST] = params.near_boost
+    row[_step.P_NEAR_REACH_SQUARED] = reach_squared
+    row[_step.P_NEAR_SLOPE] = params.near_boost / (reach_squared - 1.0)
     return row
 
 
@@ -134,6 +138,9 @@ _REPULSION_COLUMNS = [
     _step.P_GRADIENT,
     _step.P_BAND,
     _step.P_REFERENCE_RADIUS,
+    _step.P_NEAR_BOOST,
+    _step.P_NEAR_REACH_SQUARED,
+    _step.P_NEAR_SLOPE,
 ]
 #: An empty cell table, for agent_force when it is given no bodies.
 _NO_CELLS = np.zeros(2, dtype=np.int64)
@@ -443,6 +450,9 @@ def _swarm_step_source(
         gradient = shared[_step.P_GRADIENT] != 0.0
         band = shared[_step.P_BAND]
         reference = shared[_step.P_REFERENCE_RADIUS]
+        near_boost = shared[_step.P_NEAR_BOOST]
+        near_reach_squared = shared[_step.P_NEAR_REACH_SQUARED]
+        near_slope = shared[_step.P_NEAR_SLOPE]
         # one radius for all: its reciprocal and scaling leave the pair loops
         shared_radius = agent_radius[order[0]]
         grid_rows = row_start.shape[0] - 1
@@ -479,6 +489,7 @@ def _swarm_step_source(
                             fx, fy = guided_pair(
                                 dx, dy, own_vx - other_vx[index], own_vy - other_vy[index],
                                 shared_radius, k_rep0, gamma, gradient, band, reference,
+                                near_boost, near_reach_squared, near_slope,
                             )  # fmt: skip
                             distance_squared = dx * dx + dy * dy
                             near = (distance_squared <= other_cutoff_squared[index]) & (
@@ -533,7 +544,8 @@ def _swarm_step_source(
                         body_vx[first:last], body_vy[first:last], body_radius[first:last],
                         body_cutoff_squared[first:last], row[_step.P_K_REP0],
                         row[_step.P_GAMMA], row[_step.P_GRADIENT] != 0.0, row[_step.P_BAND],
-                        row[_step.P_REFERENCE_RADIUS],
+                        row[_step.P_REFERENCE_RADIUS], row[_step.P_NEAR_BOOST],
+                        row[_step.P_NEAR_REACH_SQUARED], row[_step.P_NEAR_SLOPE],
                     )  # fmt: skip
                     force_x += push_x
                     force_y += push_y
