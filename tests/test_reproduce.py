@@ -38,7 +38,9 @@ def test_circular_contours_use_circles_with_the_adaptive_amplitude(contours: str
     rel_pos = rng.normal(scale=60.0, size=(40, 2))
     rel_vel = rng.normal(scale=15.0, size=(40, 2))
     b = rng.uniform(5.0, 60.0, size=40)
-    params = GuidanceParams(contours=contours, head_on_tie_break=False, reference_radius=0.0)
+    params = GuidanceParams(
+        contours=contours, head_on_tie_break=False, reference_radius=0.0, near_boost=0.0
+    )
     got = repulsive_force(rel_pos[:, None], rel_vel[:, None], b[:, None], np.ones((40, 1)), params)
     k_rep, a = adaptive_gains(closing_cosine(rel_pos, rel_vel), b)
     radius = b if contours == "circular" else a
