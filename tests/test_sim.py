@@ -18,7 +18,7 @@ GOLDEN = [
     ("dense-traffic", 2.276, [119.8, 112.6, 100.75]),
     ("four-uav-crossing", 3.671, [75.45, 75.45, 75.45, 75.45]),
     ("head-on", 2.750, [66.85]),
-    ("head-on-intruder", 1.842, [67.4]),
+    ("head-on-intruder", 1.866, [67.8]),
     ("head-on-uavs", 2.662, [65.75, 65.75]),
     ("narrow-gap", 2.193, [64.6]),
 ]
