@@ -121,6 +121,10 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
     row[_step.P_STEADY_DIRECTION] = params.steady_direction
     row[_step.P_BANK_DEAD_ZONE] = params.bank_dead_zone if jitter else 0.0
     row[_step.P_REVERSAL_HYSTERESIS] = params.reversal_hysteresis if jitter else 0.0
+    reach_squared = params.near_reach * params.near_reach
+    row[_step.P_NEAR_BOOST] = params.near_boost
+    row[_step.P_NEAR_REACH_SQUARED] = reach_squared
+    row[_step.P_NEAR_SLOPE] = params.near_boost / (reach_squared - 1.0)
     return row
 
 
@@ -134,6 +138,9 @@ _REPULSION_COLUMNS = [
     _step.P_GRADIENT,
     _step.P_BAND,
     _step.P_REFERENCE_RADIUS,
+    _step.P_NEAR_BOOST,
+    _step.P_NEAR_REACH_SQUARED,
+    _step.P_NEAR_SLOPE,
 ]
 #: Rows of the model step's state in ``_advance_block``.
 _X, _Y, _HEADING, _PHI, _RATE, _HELD, _STEP_LENGTH, _TURN_SCALE, _COS, _SIN, _TAN = range(11)
@@ -372,6 +379,9 @@ def _ranged_repulsion(
     gradient = row[_step.P_GRADIENT] != 0.0
     band = row[_step.P_BAND]
     reference = row[_step.P_REFERENCE_RADIUS]
+    near_boost = row[_step.P_NEAR_BOOST]
+    near_reach_squared = row[_step.P_NEAR_REACH_SQUARED]
+    near_slope = row[_step.P_NEAR_SLOPE]
     push_x = 0.0
     push_y = 0.0
     for index in range(max(0, last - first)):
@@ -380,7 +390,8 @@ def _ranged_repulsion(
         dy = own_y - body_y[other]
         fx, fy = guided_pair(
             dx, dy, own_vx - body_vx[other], own_vy - body_vy[other], body_radius[other],
-            k_rep0, gamma, gradient, band, reference,
+            k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+            near_slope,
         )  # fmt: skip
         near = dx * dx + dy * dy <= body_cutoff_squared[other]
         push_x += fx if near else 0.0
@@ -499,6 +510,9 @@ def _swarm_step_source(
         gradient = shared[_step.P_GRADIENT] != 0.0
         band = shared[_step.P_BAND]
         reference = shared[_step.P_REFERENCE_RADIUS]
+        near_boost = shared[_step.P_NEAR_BOOST]
+        near_reach_squared = shared[_step.P_NEAR_REACH_SQUARED]
+        near_slope = shared[_step.P_NEAR_SLOPE]
         # one radius for all: its reciprocal and scaling leave the pair loops
         shared_radius = agent_radius[order[0]]
         grid_rows = row_start.shape[0] - 1
@@ -535,6 +549,7 @@ def _swarm_step_source(
                             fx, fy = guided_pair(
                                 dx, dy, own_vx - body_vx[other], own_vy - body_vy[other],
                                 shared_radius, k_rep0, gamma, gradient, band, reference,
+                                near_boost, near_reach_squared, near_slope,
                             )  # fmt: skip
                             distance_squared = dx * dx + dy * dy
                             near = (distance_squared <= body_cutoff_squared[other]) & (
