@@ -301,9 +301,13 @@ def guided_pair(
     # the near boost, from the distance before the tie-break moves the position
     qx = px * inverse_b
     qy = py * inverse_b
-    lift = 1.0 + min(near_boost, max(0.0, near_slope * (near_reach_squared - (qx * qx + qy * qy))))
+    extra = near_slope * (near_reach_squared - (qx * qx + qy * qy))
+    extra = extra if extra > 0.0 else 0.0
+    lift = 1.0 + (extra if extra < near_boost else near_boost)
     force_x, force_y = guided_unit_pair(qx, qy, vx, vy, band, k_rep0, gamma, gradient)
-    scale = max(1.0, b / reference_radius) if reference_radius > 0.0 else 1.0
+    # selects, not min and max: those (NaN-aware) cost the vector loop about a third
+    scale = b / reference_radius if reference_radius > 0.0 else 1.0
+    scale = scale if scale > 1.0 else 1.0
     multiplier = inverse_b * scale * lift
     return finite_or_zero(force_x * multiplier), finite_or_zero(force_y * multiplier)
 
