@@ -26,6 +26,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
@@ -638,11 +639,12 @@ def _swarm_step_source(
         )  # fmt: skip
 
 
-#: One step in parallel over blocks of agents, and the same compiled without threads
-#: (for small swarms, where waking threads costs more than it saves).
+#: One step in parallel over agents. (Small swarms run it on one thread, through
+#: ``numba.set_num_threads``, rather than through a second compilation without
+#: ``parallel``: two compilations of one function share numba's on-disk cache entry, so
+#: whichever was cached first served both, and the large swarms ran without threads.)
 _swarm_step_parallel = njit(cache=True, parallel=True, fastmath=_REASSOCIATE)(_swarm_step_source)
-_swarm_step_serial = njit(cache=True, fastmath=_REASSOCIATE)(_swarm_step_source)
-#: Swarms smaller than this step without threads.
+#: Swarms smaller than this step on one thread.
 PARALLEL_FROM = 2 * _BLOCK
 #: Swarms from this size on search neighbour ranges rather than the grid every step.
 RANGES_FROM = PARALLEL_FROM
@@ -912,57 +914,63 @@ class CompiledSwarm:
         # the positions and flags after this step, kept for the next step's check
         current = self.position.copy() if self.count_violations else self.position
         current_active = self.active.copy() if self.count_violations else self.active
-        kernel = _swarm_step_parallel if self.n_agents >= PARALLEL_FROM else _swarm_step_serial
-        kernel(
-            self.position,
-            self.course,
-            self.bank,
-            self.roll_rate,
-            self.velocity,
-            self.airspeed,
-            self.goal,
-            self.goal_radius,
-            self.active,
-            self.params,
-            self.agent_radius,
-            self.agent_cutoff_squared,
-            obstacles,
-            self.obstacle_velocity,
-            self.obstacle_radius,
-            self.obstacle_cutoff_squared,
-            self.use_grid and not self.use_ranges,
-            cell_start,
-            order,
-            origin_x,
-            origin_y,
-            cell_size,
-            columns,
-            rows,
-            self.use_ranges,
-            ranges,
-            self.use_ranges and self.uniform,
-            row_start,
-            self._bodies_buffer,
-            self._pair_sums,
-            self.transition,
-            self.substeps,
-            self.substep,
-            self.polynomial,
-            self.vehicle.gravity,
-            self._command,
-            self.memory,
-            self._arrived,
-            self._entry,
-            check,
-            previous,
-            previous_active,
-            previous_obstacles,
-            current,
-            *check_grid,
-            self._partners,
-            self._partner_count,
-            self._closest_ratio,
-        )
+        threads = numba.get_num_threads()
+        if self.n_agents < PARALLEL_FROM:
+            # waking the threads would cost more than they save
+            numba.set_num_threads(1)
+        try:
+            _swarm_step_parallel(
+                self.position,
+                self.course,
+                self.bank,
+                self.roll_rate,
+                self.velocity,
+                self.airspeed,
+                self.goal,
+                self.goal_radius,
+                self.active,
+                self.params,
+                self.agent_radius,
+                self.agent_cutoff_squared,
+                obstacles,
+                self.obstacle_velocity,
+                self.obstacle_radius,
+                self.obstacle_cutoff_squared,
+                self.use_grid and not self.use_ranges,
+                cell_start,
+                order,
+                origin_x,
+                origin_y,
+                cell_size,
+                columns,
+                rows,
+                self.use_ranges,
+                ranges,
+                self.use_ranges and self.uniform,
+                row_start,
+                self._bodies_buffer,
+                self._pair_sums,
+                self.transition,
+                self.substeps,
+                self.substep,
+                self.polynomial,
+                self.vehicle.gravity,
+                self._command,
+                self.memory,
+                self._arrived,
+                self._entry,
+                check,
+                previous,
+                previous_active,
+                previous_obstacles,
+                current,
+                *check_grid,
+                self._partners,
+                self._partner_count,
+                self._closest_ratio,
+            )
+        finally:
+            numba.set_num_threads(threads)
         if check:
             self._collect(previous_active)
         if self.count_violations:
