@@ -73,28 +73,36 @@ def repulsion_range(
     own_y: float,
     own_vx: float,
     own_vy: float,
+    first: int,
+    last: int,
     body_x: FloatArray,
     body_y: FloatArray,
     body_vx: FloatArray,
     body_vy: FloatArray,
     body_radius: FloatArray,
     body_cutoff_squared: FloatArray,
-    k_rep0: float,
-    gamma: float,
-    gradient: bool,
-    band: float,
-    reference: float,
-    near_boost: float,
-    near_reach_squared: float,
-    near_slope: float,
+    row: FloatArray,
 ) -> tuple[float, float]:
-    """Sum of the guided repulsion of the given bodies on one agent (within their cutoff).
+    """Sum of the guided repulsion of the bodies in slots ``first:last`` on one agent
+    (within their cutoff), with the agent's parameter row.
 
-    One loop over contiguous arrays without branches, which the compiler vectorises.
+    One loop without branches, which the compiler vectorises. It indexes the whole
+    arrays with unsigned integers: no array views (each would cost an atomic reference
+    count, shared by the threads) and no negative-index wraparound, so the loads stay
+    contiguous.
     """
+    k_rep0 = row[P_K_REP0]
+    gamma = row[P_GAMMA]
+    gradient = row[P_GRADIENT] != 0.0
+    band = row[P_BAND]
+    reference = row[P_REFERENCE_RADIUS]
+    near_boost = row[P_NEAR_BOOST]
+    near_reach_squared = row[P_NEAR_REACH_SQUARED]
+    near_slope = row[P_NEAR_SLOPE]
     push_x = 0.0
     push_y = 0.0
-    for other in range(body_x.shape[0]):
+    for index in range(max(0, last - first)):
+        other = np.uint64(first + index)
         dx = own_x - body_x[other]
         dy = own_y - body_y[other]
         fx, fy = guided_pair(
@@ -161,14 +169,6 @@ def agent_force(
     push_x = 0.0
     push_y = 0.0
     if row[P_REPEL] != 0.0:
-        k_rep0 = row[P_K_REP0]
-        gamma = row[P_GAMMA]
-        gradient = row[P_GRADIENT] != 0.0
-        band = row[P_BAND]
-        reference = row[P_REFERENCE_RADIUS]
-        near_boost = row[P_NEAR_BOOST]
-        near_reach_squared = row[P_NEAR_REACH_SQUARED]
-        near_slope = row[P_NEAR_SLOPE]
         if use_grid:
             column = min(columns - 1, max(0, int((own_x - origin_x) / cell_size)))
             cell_row = min(rows - 1, max(0, int((own_y - origin_y) / cell_size)))
@@ -176,21 +176,16 @@ def agent_force(
                 low = near_row * columns + max(0, column - 1)
                 high = near_row * columns + min(columns, column + 2)
                 # the cells of one grid row are contiguous in the sorted bodies
-                first = cell_start[low]
-                last = cell_start[high]
                 fx, fy = repulsion_range(
-                    own_x, own_y, own_vx, own_vy, body_x[first:last], body_y[first:last],
-                    body_vx[first:last], body_vy[first:last], body_radius[first:last],
-                    body_cutoff_squared[first:last], k_rep0, gamma, gradient, band, reference,
-                    near_boost, near_reach_squared, near_slope,
+                    own_x, own_y, own_vx, own_vy, cell_start[low], cell_start[high],
+                    body_x, body_y, body_vx, body_vy, body_radius, body_cutoff_squared, row,
                 )  # fmt: skip
                 push_x += fx
                 push_y += fy
         else:
             push_x, push_y = repulsion_range(
-                own_x, own_y, own_vx, own_vy, body_x, body_y, body_vx, body_vy,
-                body_radius, body_cutoff_squared, k_rep0, gamma, gradient, band, reference,
-                near_boost, near_reach_squared, near_slope,
+                own_x, own_y, own_vx, own_vy, 0, body_x.shape[0], body_x, body_y, body_vx,
+                body_vy, body_radius, body_cutoff_squared, row,
             )  # fmt: skip
         fx, fy = obstacle_repulsion(
             own_x, own_y, own_vx, own_vy, obstacle_position, obstacle_velocity,

@@ -48,6 +48,7 @@ from wingfield.kernels._step import (
     attraction_force,
     bank_from_force,
     obstacle_repulsion,
+    repulsion_range,
     segment_distance,
 )
 from wingfield.kernels.cutoff import cutoff_radius
@@ -353,53 +354,6 @@ def _separation_scan(
     closest_ratio[agent] = best
 
 
-@njit(cache=True, inline="always")
-def _ranged_repulsion(
-    own_x: float,
-    own_y: float,
-    own_vx: float,
-    own_vy: float,
-    first: int,
-    last: int,
-    body_x: FloatArray,
-    body_y: FloatArray,
-    body_vx: FloatArray,
-    body_vy: FloatArray,
-    body_radius: FloatArray,
-    body_cutoff_squared: FloatArray,
-    row: FloatArray,
-) -> tuple[float, float]:
-    """The guided repulsion of the bodies in slots ``first:last`` (within their cutoff).
-
-    Indexed with unsigned integers into the whole arrays: no array views (each would
-    cost an atomic reference count) and no negative-index wraparound, so the loop
-    vectorises with contiguous loads.
-    """
-    k_rep0 = row[_step.P_K_REP0]
-    gamma = row[_step.P_GAMMA]
-    gradient = row[_step.P_GRADIENT] != 0.0
-    band = row[_step.P_BAND]
-    reference = row[_step.P_REFERENCE_RADIUS]
-    near_boost = row[_step.P_NEAR_BOOST]
-    near_reach_squared = row[_step.P_NEAR_REACH_SQUARED]
-    near_slope = row[_step.P_NEAR_SLOPE]
-    push_x = 0.0
-    push_y = 0.0
-    for index in range(max(0, last - first)):
-        other = np.uint64(first + index)
-        dx = own_x - body_x[other]
-        dy = own_y - body_y[other]
-        fx, fy = guided_pair(
-            dx, dy, own_vx - body_vx[other], own_vy - body_vy[other], body_radius[other],
-            k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
-            near_slope,
-        )  # fmt: skip
-        near = dx * dx + dy * dy <= body_cutoff_squared[other]
-        push_x += fx if near else 0.0
-        push_y += fy if near else 0.0
-    return push_x, push_y
-
-
 def _swarm_step_source(
     position: FloatArray,
     course: FloatArray,
@@ -604,7 +558,7 @@ def _swarm_step_source(
                         force_y += sum_y[slot_of[agent]]
                     else:
                         for near_row in range(ranges.shape[1]):
-                            push_x, push_y = _ranged_repulsion(
+                            push_x, push_y = repulsion_range(
                                 own_x, own_y, own_vx, own_vy, ranges[agent, near_row, 0],
                                 ranges[agent, near_row, 1], body_x, body_y, body_vx,
                                 body_vy, body_radius, body_cutoff_squared, row,
