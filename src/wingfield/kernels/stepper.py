@@ -474,53 +474,118 @@ def _swarm_step_source(
         for phase in range(2):
             for pair_of_rows in prange((grid_rows - phase + 1) // 2):
                 grid_row = phase + 2 * pair_of_rows
-                # the pair forces of one agent, then subtracted from the bodies: two
-                # loops, because a loop that both sums and scatters does not vectorise
+                # two agents at a time (slots ``first_slot`` and the next one of the
+                # row): each body is loaded once for both, and each loop has twice the
+                # pairs to spread its fixed cost over. The pair forces on the two, then
+                # subtracted from the bodies: two loops, because a loop that both sums
+                # and scatters does not vectorise
                 scratch_x = np.empty(included)
                 scratch_y = np.empty(included)
-                for slot in range(row_start[grid_row], row_start[grid_row + 1]):
-                    agent = order[slot]
-                    own_x = body_x[slot]
-                    own_y = body_y[slot]
-                    own_vx = body_vx[slot]
-                    own_vy = body_vy[slot]
-                    own_cutoff_squared = body_cutoff_squared[slot]
-                    push_x = 0.0
-                    push_y = 0.0
+                row_first = row_start[grid_row]
+                row_last = row_start[grid_row + 1]
+                for first_slot in range(row_first, row_last, 2):
+                    # a row of odd length ends with a lone agent: the second one is the
+                    # same, with nothing in its ranges
+                    lone = first_slot + 1 == row_last
+                    second_slot = first_slot if lone else first_slot + 1
+                    agent_a = order[first_slot]
+                    agent_b = order[second_slot]
+                    a_x = body_x[first_slot]
+                    a_y = body_y[first_slot]
+                    a_vx = body_vx[first_slot]
+                    a_vy = body_vy[first_slot]
+                    a_cutoff_squared = body_cutoff_squared[first_slot]
+                    b_x = body_x[second_slot]
+                    b_y = body_y[second_slot]
+                    b_vx = body_vx[second_slot]
+                    b_vy = body_vy[second_slot]
+                    b_cutoff_squared = body_cutoff_squared[second_slot]
+                    push_ax = 0.0
+                    push_ay = 0.0
+                    push_bx = 0.0
+                    push_by = 0.0
                     # the later slots of the own row, then the row to the north
                     for near_row in range(1, 3):
-                        first = ranges[agent, near_row, 0]
+                        a_first = ranges[agent_a, near_row, 0]
+                        a_last = ranges[agent_a, near_row, 1]
+                        b_first = ranges[agent_b, near_row, 0]
+                        b_last = ranges[agent_b, near_row, 1]
                         if near_row == 1:
-                            first = max(first, slot + 1)
-                        count_near = max(0, ranges[agent, near_row, 1] - first)
+                            a_first = max(a_first, first_slot + 1)
+                            b_first = max(b_first, second_slot + 1)
+                        if lone:
+                            b_last = b_first
+                        a_last = max(a_last, a_first)
+                        b_last = max(b_last, b_first)
+                        # the union of the two ranges (an empty one adds nothing)
+                        first = min(a_first, b_first)
+                        if a_first == a_last:
+                            first = b_first
+                        if b_first == b_last:
+                            first = a_first
+                        last = max(a_last, b_last)
+                        a_low = a_first - first
+                        a_high = a_last - first
+                        b_low = b_first - first
+                        b_high = b_last - first
+                        span = max(0, last - first)
                         # indices into the whole arrays: slices would cost a reference
                         # count each (atomic, and shared by the threads)
-                        for index in range(count_near):
+                        for index in range(span):
                             # unsigned: no negative-index wraparound, so the loads stay
                             # contiguous vector loads
                             other = np.uint64(first + index)
-                            dx = own_x - body_x[other]
-                            dy = own_y - body_y[other]
-                            fx, fy = guided_pair(
-                                dx, dy, own_vx - body_vx[other], own_vy - body_vy[other],
-                                shared_radius, k_rep0, gamma, gradient, band, reference,
-                                near_boost, near_reach_squared, near_slope,
+                            other_x = body_x[other]
+                            other_y = body_y[other]
+                            other_vx = body_vx[other]
+                            other_vy = body_vy[other]
+                            other_cutoff_squared = body_cutoff_squared[other]
+                            dx = a_x - other_x
+                            dy = a_y - other_y
+                            ax, ay = guided_pair(
+                                dx, dy, a_vx - other_vx, a_vy - other_vy, shared_radius,
+                                k_rep0, gamma, gradient, band, reference, near_boost,
+                                near_reach_squared, near_slope,
                             )  # fmt: skip
                             distance_squared = dx * dx + dy * dy
-                            near = (distance_squared <= body_cutoff_squared[other]) & (
-                                distance_squared <= own_cutoff_squared
+                            near = (
+                                (distance_squared <= other_cutoff_squared)
+                                & (distance_squared <= a_cutoff_squared)
+                                & (index >= a_low)
+                                & (index < a_high)
                             )
-                            fx = fx if near else 0.0
-                            fy = fy if near else 0.0
-                            push_x += fx
-                            push_y += fy
-                            scratch_x[index] = fx
-                            scratch_y[index] = fy
-                        for index in range(count_near):
+                            ax = ax if near else 0.0
+                            ay = ay if near else 0.0
+                            dx = b_x - other_x
+                            dy = b_y - other_y
+                            bx, by = guided_pair(
+                                dx, dy, b_vx - other_vx, b_vy - other_vy, shared_radius,
+                                k_rep0, gamma, gradient, band, reference, near_boost,
+                                near_reach_squared, near_slope,
+                            )  # fmt: skip
+                            distance_squared = dx * dx + dy * dy
+                            near = (
+                                (distance_squared <= other_cutoff_squared)
+                                & (distance_squared <= b_cutoff_squared)
+                                & (index >= b_low)
+                                & (index < b_high)
+                            )
+                            bx = bx if near else 0.0
+                            by = by if near else 0.0
+                            push_ax += ax
+                            push_ay += ay
+                            push_bx += bx
+                            push_by += by
+                            scratch_x[index] = ax + bx
+                            scratch_y[index] = ay + by
+                        for index in range(span):
                             sum_x[first + index] -= scratch_x[index]
                             sum_y[first + index] -= scratch_y[index]
-                    sum_x[slot] += push_x
-                    sum_y[slot] += push_y
+                    sum_x[first_slot] += push_ax
+                    sum_y[first_slot] += push_ay
+                    if not lone:
+                        sum_x[second_slot] += push_bx
+                        sum_y[second_slot] += push_by
     for agent in prange(count):
         command[agent] = 0.0
         if check:
