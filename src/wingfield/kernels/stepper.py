@@ -194,41 +194,63 @@ def _advance_block(
     entry: FloatArray,
     polynomial: bool,
 ) -> None:
-    """:func:`coordinated_turn_step`, freezing and arrival for agents ``first:last``."""
+    """:func:`coordinated_turn_step`, freezing and arrival for agents ``first:last``.
+
+    An agent with its wings level, no roll rate and a level command (all exactly zero)
+    flies a straight line over the step: it moves by ``velocity dt`` in one go, which
+    is the sum of the sub-steps' chords to rounding (each is ``airspeed substep`` along
+    the unchanged heading), and keeps its course and velocity.
+    """
     m00 = transition[0]
     m01 = transition[1]
     m10 = transition[2]
     m11 = transition[3]
     size = last - first
+    step_time = substep * substeps
     old_x = position[first:last, 0].copy()
     old_y = position[first:last, 1].copy()
+    # the slots of the agents that bank, or roll, or are commanded to
+    turning = np.empty(size, dtype=np.int64)
+    count = 0
+    for slot in range(size):
+        agent = first + slot
+        if active[agent]:
+            if bank[agent] == 0.0 and roll_rate[agent] == 0.0 and command[agent] == 0.0:
+                position[agent, 0] = old_x[slot] + velocity[agent, 0] * step_time
+                position[agent, 1] = old_y[slot] + velocity[agent, 1] * step_time
+            else:
+                turning[count] = slot
+                count += 1
     if not polynomial:
-        for agent in range(first, last):
-            if active[agent]:
-                advance_agent(
-                    agent, position, course, bank, roll_rate, airspeed, command[agent],
-                    transition, substeps, substep, gravity,
-                )  # fmt: skip
+        for index in range(count):
+            agent = first + turning[index]
+            advance_agent(
+                agent, position, course, bank, roll_rate, airspeed, command[agent],
+                transition, substeps, substep, gravity,
+            )  # fmt: skip
+            velocity[agent, 0] = airspeed[agent] * math.cos(course[agent])
+            velocity[agent, 1] = airspeed[agent] * math.sin(course[agent])
     else:
         # substeps outside, agents inside: the inner loop vectorises across agents. The
         # state lives in the rows of one array: with separate arrays the compiler cannot
         # rule out that they overlap, and leaves the loop scalar (7x slower)
-        state = np.empty((_STATE_ROWS, size))
-        for slot in range(size):
+        state = np.empty((_STATE_ROWS, count))
+        for index in range(count):
+            slot = turning[index]
             agent = first + slot
-            state[_X, slot] = old_x[slot]
-            state[_Y, slot] = old_y[slot]
-            state[_HEADING, slot] = course[agent]
-            state[_PHI, slot] = bank[agent]
-            state[_RATE, slot] = roll_rate[agent]
-            state[_HELD, slot] = command[agent]
-            state[_STEP_LENGTH, slot] = airspeed[agent] * substep
-            state[_TURN_SCALE, slot] = gravity / airspeed[agent] * substep
-            state[_COS, slot] = math.cos(course[agent])
-            state[_SIN, slot] = math.sin(course[agent])
-            state[_TAN, slot] = bank_tangent(bank[agent])
+            state[_X, index] = old_x[slot]
+            state[_Y, index] = old_y[slot]
+            state[_HEADING, index] = course[agent]
+            state[_PHI, index] = bank[agent]
+            state[_RATE, index] = roll_rate[agent]
+            state[_HELD, index] = command[agent]
+            state[_STEP_LENGTH, index] = airspeed[agent] * substep
+            state[_TURN_SCALE, index] = gravity / airspeed[agent] * substep
+            state[_COS, index] = math.cos(course[agent])
+            state[_SIN, index] = math.sin(course[agent])
+            state[_TAN, index] = bank_tangent(bank[agent])
         for _ in range(substeps):
-            for slot in range(size):
+            for slot in range(count):
                 phi = state[_PHI, slot]
                 held = state[_HELD, slot]
                 rate = state[_RATE, slot]
@@ -259,25 +281,21 @@ def _advance_block(
         rate_row = state[_RATE]
         cos_heading = state[_COS]
         sin_heading = state[_SIN]
-        for slot in range(size):
-            agent = first + slot
-            if active[agent]:
-                position[agent, 0] = x[slot]
-                position[agent, 1] = y[slot]
-                course[agent] = wrap_scalar(heading[slot])
-                bank[agent] = phi_row[slot]
-                roll_rate[agent] = rate_row[slot]
-                # the rotated heading's cosine and sine: cos(course) to a few ulps
-                velocity[agent, 0] = airspeed[agent] * cos_heading[slot]
-                velocity[agent, 1] = airspeed[agent] * sin_heading[slot]
+        for index in range(count):
+            agent = first + turning[index]
+            position[agent, 0] = x[index]
+            position[agent, 1] = y[index]
+            course[agent] = wrap_scalar(heading[index])
+            bank[agent] = phi_row[index]
+            roll_rate[agent] = rate_row[index]
+            # the rotated heading's cosine and sine: cos(course) to a few ulps
+            velocity[agent, 0] = airspeed[agent] * cos_heading[index]
+            velocity[agent, 1] = airspeed[agent] * sin_heading[index]
     for slot in range(size):
         agent = first + slot
         arrived[agent] = False
         entry[agent] = 0.0
         if active[agent]:
-            if not polynomial:
-                velocity[agent, 0] = airspeed[agent] * math.cos(course[agent])
-                velocity[agent, 1] = airspeed[agent] * math.sin(course[agent])
             reached, fraction = arrival(
                 old_x[slot], old_y[slot], position[agent, 0], position[agent, 1],
                 goal[agent, 0], goal[agent, 1], goal_radius[agent],
