@@ -242,6 +242,42 @@ def test_compiled_simulation_equals_simulate_on_built_in_scenarios(name: str) ->
     _assert_same_flight(load_scenario(name))
 
 
+def test_wings_level_agents_fly_a_straight_line_and_the_others_still_turn() -> None:
+    # two UAVs far apart with their goals straight ahead hold wings level; the third
+    # has its goal behind it and turns; all as simulate flies them
+    agents = (
+        AgentSpec(
+            id="a", start=(0.0, 0.0), goal=(3000.0, 0.0), airspeed=15.0, protected_radius=30.0
+        ),
+        AgentSpec(
+            id="b",
+            start=(0.0, 20000.0),
+            goal=(0.0, 23000.0),
+            airspeed=18.0,
+            protected_radius=30.0,
+        ),
+        AgentSpec(
+            id="c",
+            start=(20000.0, 0.0),
+            goal=(19000.0, 0.0),
+            airspeed=15.0,
+            protected_radius=30.0,
+            course=0.0,
+        ),
+    )
+    scenario = Scenario(name="level", duration=30.0, dt=0.1, agents=agents)
+    _assert_same_flight(scenario)
+    swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    start = swarm.position.copy()
+    velocity = swarm.velocity.copy()
+    for _ in range(50):
+        swarm.step()
+    np.testing.assert_array_equal(swarm.bank[:2], 0.0)
+    np.testing.assert_array_equal(swarm.velocity[:2], velocity[:2])
+    np.testing.assert_allclose(swarm.position[:2], start[:2] + 5.0 * velocity[:2], atol=1e-9)
+    assert abs(swarm.bank[2]) > 0.1
+
+
 def _crowd(
     seed: int,
     n_agents: int,

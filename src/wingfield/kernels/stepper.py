@@ -197,30 +197,49 @@ def _advance_block(
     """:func:`coordinated_turn_step`, freezing and arrival for agents ``first:last``.
 
     An agent with its wings level, no roll rate and a level command (all exactly zero)
-    flies a straight line over the step: it moves by ``velocity dt`` in one go, which
-    is the sum of the sub-steps' chords to rounding (each is ``airspeed substep`` along
-    the unchanged heading), and keeps its course and velocity.
+    flies a straight line over the step: every sub-step adds the same chord
+    (``airspeed substep`` along the unchanged heading), with no trigonometry, and the
+    agent keeps its course and velocity.
     """
     m00 = transition[0]
     m01 = transition[1]
     m10 = transition[2]
     m11 = transition[3]
     size = last - first
-    step_time = substep * substeps
     old_x = position[first:last, 0].copy()
     old_y = position[first:last, 1].copy()
-    # the slots of the agents that bank, or roll, or are commanded to
+    # the slots of the agents that bank, or roll, or are commanded to, and of the others
     turning = np.empty(size, dtype=np.int64)
+    level = np.empty(size, dtype=np.int64)
     count = 0
+    level_count = 0
     for slot in range(size):
         agent = first + slot
         if active[agent]:
             if bank[agent] == 0.0 and roll_rate[agent] == 0.0 and command[agent] == 0.0:
-                position[agent, 0] = old_x[slot] + velocity[agent, 0] * step_time
-                position[agent, 1] = old_y[slot] + velocity[agent, 1] * step_time
+                level[level_count] = slot
+                level_count += 1
             else:
                 turning[count] = slot
                 count += 1
+    # wings level: the same chord, along the same heading, at every sub-step (added one
+    # sub-step at a time, as the sub-steps add it, so that the sums round alike)
+    track = np.empty((4, level_count))
+    for index in range(level_count):
+        agent = first + level[index]
+        chord = airspeed[agent] * substep
+        track[0, index] = old_x[level[index]]
+        track[1, index] = old_y[level[index]]
+        track[2, index] = chord * (velocity[agent, 0] / airspeed[agent])
+        track[3, index] = chord * (velocity[agent, 1] / airspeed[agent])
+    for _ in range(substeps):
+        for index in range(level_count):
+            track[0, index] += track[2, index]
+            track[1, index] += track[3, index]
+    for index in range(level_count):
+        agent = first + level[index]
+        position[agent, 0] = track[0, index]
+        position[agent, 1] = track[1, index]
     if not polynomial:
         for index in range(count):
             agent = first + turning[index]
