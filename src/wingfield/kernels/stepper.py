@@ -623,71 +623,75 @@ def _swarm_step_source(
                     if not lone:
                         sum_x[second_slot] += push_bx
                         sum_y[second_slot] += push_by
-    for agent in prange(count):
-        command[agent] = 0.0
-        if check:
-            partner_count[agent] = 0
-            closest_ratio[agent] = np.inf
-            if previous_active[agent]:
-                _separation_scan(
-                    agent, previous_position, previous_active, current_position,
-                    agent_radius, previous_obstacles, obstacle_position, obstacle_radius,
-                    check_cell_start, check_order, check_origin_x, check_origin_y,
-                    check_cell_size, check_columns, check_rows, partners, partner_count,
-                    closest_ratio,
-                )  # fmt: skip
-        if active[agent]:
-            row = params[agent]
-            own_x = position[agent, 0]
-            own_y = position[agent, 1]
-            own_vx = velocity[agent, 0]
-            own_vy = velocity[agent, 1]
-            pull_x, pull_y = attraction_force(own_x, own_y, goal[agent, 0], goal[agent, 1], row)
-            if use_ranges:
-                # the bodies come from the ranges (or the pair pass); no array views here:
-                # each would cost an atomic reference count, shared by the threads
-                force_x = pull_x
-                force_y = pull_y
-                if row[_step.P_REPEL] != 0.0:
-                    push_x, push_y = obstacle_repulsion(
-                        own_x, own_y, own_vx, own_vy, obstacle_position, obstacle_velocity,
-                        obstacle_radius, obstacle_cutoff_squared, row,
-                    )  # fmt: skip
-                    force_x += push_x
-                    force_y += push_y
-                    if symmetric:
-                        force_x += sum_x[slot_of[agent]]
-                        force_y += sum_y[slot_of[agent]]
-                    else:
-                        for near_row in range(ranges.shape[1]):
-                            push_x, push_y = repulsion_range(
-                                own_x, own_y, own_vx, own_vy, ranges[agent, near_row, 0],
-                                ranges[agent, near_row, 1], body_x, body_y, body_vx,
-                                body_vy, body_radius, body_cutoff_squared, row,
-                            )  # fmt: skip
-                            force_x += push_x
-                            force_y += push_y
-            else:
-                force_x, force_y = agent_force(
-                    own_x, own_y, own_vx, own_vy, goal[agent, 0], goal[agent, 1], row,
-                    body_x[:included], body_y[:included], body_vx[:included],
-                    body_vy[:included], body_radius[:included],
-                    body_cutoff_squared[:included], obstacle_position, obstacle_velocity,
-                    obstacle_radius, obstacle_cutoff_squared, use_grid, cell_start,
-                    origin_x, origin_y, cell_size, columns, rows,
-                )  # fmt: skip
-            command[agent], east, north = bank_from_force(
-                force_x, force_y, pull_x, pull_y, velocity[agent, 0], velocity[agent, 1],
-                course[agent], airspeed[agent], row, memory[agent, M_BANK],
-                memory[agent, M_FORCE_EAST], memory[agent, M_FORCE_NORTH], gravity,
-            )  # fmt: skip
-            memory[agent, M_BANK] = command[agent]
-            memory[agent, M_FORCE_EAST] = east
-            memory[agent, M_FORCE_NORTH] = north
+    # each block of agents: the commands, then the model. A block reads only its own
+    # agents' state and the snapshot, so it can move before the others have theirs
     blocks = (count + _BLOCK - 1) // _BLOCK
     for block in prange(blocks):
         first = block * _BLOCK
         last = min(count, first + _BLOCK)
+        for agent in range(first, last):
+            command[agent] = 0.0
+            if check:
+                partner_count[agent] = 0
+                closest_ratio[agent] = np.inf
+                if previous_active[agent]:
+                    _separation_scan(
+                        agent, previous_position, previous_active, current_position,
+                        agent_radius, previous_obstacles, obstacle_position, obstacle_radius,
+                        check_cell_start, check_order, check_origin_x, check_origin_y,
+                        check_cell_size, check_columns, check_rows, partners, partner_count,
+                        closest_ratio,
+                    )  # fmt: skip
+            if active[agent]:
+                row = params[agent]
+                own_x = position[agent, 0]
+                own_y = position[agent, 1]
+                own_vx = velocity[agent, 0]
+                own_vy = velocity[agent, 1]
+                pull_x, pull_y = attraction_force(
+                    own_x, own_y, goal[agent, 0], goal[agent, 1], row
+                )
+                if use_ranges:
+                    # the bodies come from the ranges (or the pair pass); no array views here:
+                    # each would cost an atomic reference count, shared by the threads
+                    force_x = pull_x
+                    force_y = pull_y
+                    if row[_step.P_REPEL] != 0.0:
+                        push_x, push_y = obstacle_repulsion(
+                            own_x, own_y, own_vx, own_vy, obstacle_position, obstacle_velocity,
+                            obstacle_radius, obstacle_cutoff_squared, row,
+                        )  # fmt: skip
+                        force_x += push_x
+                        force_y += push_y
+                        if symmetric:
+                            force_x += sum_x[slot_of[agent]]
+                            force_y += sum_y[slot_of[agent]]
+                        else:
+                            for near_row in range(ranges.shape[1]):
+                                push_x, push_y = repulsion_range(
+                                    own_x, own_y, own_vx, own_vy, ranges[agent, near_row, 0],
+                                    ranges[agent, near_row, 1], body_x, body_y, body_vx,
+                                    body_vy, body_radius, body_cutoff_squared, row,
+                                )  # fmt: skip
+                                force_x += push_x
+                                force_y += push_y
+                else:
+                    force_x, force_y = agent_force(
+                        own_x, own_y, own_vx, own_vy, goal[agent, 0], goal[agent, 1], row,
+                        body_x[:included], body_y[:included], body_vx[:included],
+                        body_vy[:included], body_radius[:included],
+                        body_cutoff_squared[:included], obstacle_position, obstacle_velocity,
+                        obstacle_radius, obstacle_cutoff_squared, use_grid, cell_start,
+                        origin_x, origin_y, cell_size, columns, rows,
+                    )  # fmt: skip
+                command[agent], east, north = bank_from_force(
+                    force_x, force_y, pull_x, pull_y, velocity[agent, 0], velocity[agent, 1],
+                    course[agent], airspeed[agent], row, memory[agent, M_BANK],
+                    memory[agent, M_FORCE_EAST], memory[agent, M_FORCE_NORTH], gravity,
+                )  # fmt: skip
+                memory[agent, M_BANK] = command[agent]
+                memory[agent, M_FORCE_EAST] = east
+                memory[agent, M_FORCE_NORTH] = north
         _advance_block(
             first, last, position, course, bank, roll_rate, velocity, airspeed, command,
             active, goal, goal_radius, transition, substeps, substep, gravity, arrived,
