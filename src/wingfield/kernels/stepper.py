@@ -508,6 +508,10 @@ def _swarm_step_source(
         # one radius for all: its reciprocal and scaling leave the pair loops
         shared_radius = agent_radius[order[0]]
         grid_rows = row_start.shape[0] - 1
+        # a loop's slots lie in one grid row: its scratch need not be longer than that
+        longest_row = 0
+        for grid_row in range(grid_rows):
+            longest_row = max(longest_row, row_start[grid_row + 1] - row_start[grid_row])
         for phase in range(2):
             for pair_of_rows in prange((grid_rows - phase + 1) // 2):
                 grid_row = phase + 2 * pair_of_rows
@@ -516,8 +520,8 @@ def _swarm_step_source(
                 # pairs to spread its fixed cost over. The pair forces on the two, then
                 # subtracted from the bodies: two loops, because a loop that both sums
                 # and scatters does not vectorise
-                scratch_x = np.empty(included)
-                scratch_y = np.empty(included)
+                scratch_x = np.empty(longest_row)
+                scratch_y = np.empty(longest_row)
                 row_first = row_start[grid_row]
                 row_last = row_start[grid_row + 1]
                 for first_slot in range(row_first, row_last, 2):
@@ -556,11 +560,13 @@ def _swarm_step_source(
                         b_last = max(b_last, b_first)
                         # the union of the two ranges (an empty one adds nothing)
                         first = min(a_first, b_first)
+                        last = max(a_last, b_last)
                         if a_first == a_last:
                             first = b_first
+                            last = b_last
                         if b_first == b_last:
                             first = a_first
-                        last = max(a_last, b_last)
+                            last = a_last
                         a_low = a_first - first
                         a_high = a_last - first
                         b_low = b_first - first
