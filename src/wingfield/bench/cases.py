@@ -298,9 +298,33 @@ def _cutoff() -> float:
     )
 
 
+#: Flights timed per swarm record (the best is reported): this shared machine's speed
+#: drifts by up to 1.5x from one minute to the next.
+SWARM_FLIGHTS = 3
+
+
+def _flight_seconds(make: Callable[[], Any], steps: int, flights: int) -> list[float]:
+    """Seconds of ``steps`` steps of each of ``flights`` fresh swarms from ``make``, each
+    timed after its first step (allocations, the thread pool)."""
+    seconds = []
+    for _ in range(flights):
+        flown = make()
+        flown.step()
+        start = time.perf_counter()
+        for _ in range(steps):
+            flown.step()
+        seconds.append(time.perf_counter() - start)
+    return seconds
+
+
 def swarm(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
-    """The circle: N UAVs to their antipodes, the first 200 steps (50 with ``quick``)."""
+    """The circle: N UAVs to their antipodes, the first 200 steps (50 with ``quick``).
+
+    The best of :data:`SWARM_FLIGHTS` flights (one with ``quick``) is reported, with the
+    median as ``median_agent_steps_per_s``.
+    """
     steps = 50 if quick else 200
+    flights = 1 if quick else SWARM_FLIGHTS
     scenario = circle_scenario(n_agents, duration=10_000.0)
     if engine == "kernel":
         from wingfield.kernels.stepper import CompiledSwarm
@@ -308,39 +332,35 @@ def swarm(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
         warm = CompiledSwarm(circle_scenario(8, 100.0), cutoff_tolerance=TOLERANCE)
         start = time.perf_counter()
         warm.step()
-        compile_s = time.perf_counter() - start
-        flown = CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE)
-        flown.step()  # the first step outside the clock (allocations, thread pool)
-        start = time.perf_counter()
-        for _ in range(steps):
-            flown.step()
-        seconds = time.perf_counter() - start
-        # separations in a second, untimed flight of the same steps
+        compile_s: float | None = time.perf_counter() - start
+        seconds = _flight_seconds(
+            lambda: CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE), steps, flights
+        )
+        # separations in a further, untimed flight of the same steps
         checked = CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE, count_violations=True)
         for _ in range(steps + 1):
             checked.step()
         checked.finish()
         violations: int | None = checked.violations
     elif engine == "numpy+ckdtree":
-        baseline = NumpyTreeSwarm(scenario, _cutoff())
-        baseline.step()
+        cutoff = _cutoff()
+        seconds = _flight_seconds(lambda: NumpyTreeSwarm(scenario, cutoff), steps, flights)
         compile_s = None
-        start = time.perf_counter()
-        for _ in range(steps):
-            baseline.step()
-        seconds = time.perf_counter() - start
         violations = None
     else:
         raise ValueError(f"swarm engine must be kernel or numpy+ckdtree, got {engine!r}")
+    best = min(seconds)
     return [
         _record(
             "swarm",
             engine,
             n_agents,
             steps=steps,
-            agent_steps_per_s=n_agents * steps / seconds,
+            agent_steps_per_s=n_agents * steps / best,
+            median_agent_steps_per_s=n_agents * steps / float(np.median(seconds)),
+            flights=flights,
             violations=violations,
-            seconds=seconds,
+            seconds=best,
             compile_s=compile_s,
         )
     ]
