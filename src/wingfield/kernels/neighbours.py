@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from wingfield.fields._vectors import FloatArray, as_vectors
@@ -103,7 +103,7 @@ def build_cell_grid(
     return cell_start, order, low_x, low_y, size, columns, rows
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def build_neighbour_ranges(
     x: FloatArray, y: FloatArray, include: NDArray[np.bool_], radius: float
 ) -> NeighbourRanges:
@@ -152,7 +152,7 @@ def build_neighbour_ranges(
     for slot in range(order.shape[0]):
         sorted_x[slot] = x[order[slot]]
     ranges = np.zeros((count, RANGE_ROWS, 2), dtype=np.int64)
-    for index in prange(count):
+    for index in range(count):
         if not include[index]:
             continue
         column = min(columns - 1, int((x[index] - origin_x) / size))
