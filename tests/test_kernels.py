@@ -692,3 +692,31 @@ def test_large_swarms_give_the_same_results_on_one_thread_and_two() -> None:
         numba.set_num_threads(before)
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+@pytest.mark.parametrize(
+    ("given", "policy"),
+    [
+        ({}, "PASSIVE"),
+        ({"OMP_WAIT_POLICY": "ACTIVE"}, "ACTIVE"),
+        ({"GOMP_SPINCOUNT": "300000"}, None),
+    ],
+)
+def test_kernels_wait_passively_unless_the_environment_chooses(
+    given: dict[str, str], policy: str | None
+) -> None:
+    import os
+    import subprocess
+    import sys
+
+    environment = {
+        key: value
+        for key, value in os.environ.items()
+        if key not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
+    }
+    environment.update(given)
+    code = "import os, wingfield.kernels; print(os.environ.get('OMP_WAIT_POLICY'))"
+    completed = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=environment, check=True
+    )
+    assert completed.stdout.strip() == str(policy)

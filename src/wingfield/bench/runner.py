@@ -40,7 +40,9 @@ Job = tuple[str, str, int]
 
 #: ``(case, engine, size)`` of a full run. ``size`` is agents, obstacles for latency,
 #: encounters for encounters, rows of the probe. ``kernel@1``: the compiled kernel on
-#: one thread (``NUMBA_NUM_THREADS=1``).
+#: one thread (``NUMBA_NUM_THREADS=1``); ``kernel@spin``: on two, with GNU OpenMP's own
+#: wait policy (threads spin up to ``GOMP_SPINCOUNT=300000`` times between parallel
+#: regions) instead of wingfield's passive default, as on a machine the swarm has to itself.
 FULL_JOBS: tuple[Job, ...] = (
     ("allpairs", "kernel", 1000),
     ("allpairs", "numpy", 1000),
@@ -52,6 +54,7 @@ FULL_JOBS: tuple[Job, ...] = (
     ("swarm", "numpy+ckdtree", 1000),
     ("swarm", "kernel", 5000),
     ("swarm", "kernel@1", 5000),
+    ("swarm", "kernel@spin", 5000),
     ("swarm", "numpy+ckdtree", 5000),
     ("traffic", "kernel", 1000),
     ("latency", "kernel", 200),
@@ -89,11 +92,13 @@ def _peak_rss_mb() -> float:
 def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
     from wingfield.bench.cases import CASES
 
-    threads = engine.endswith("@1")
-    records = CASES[case](size, engine.removesuffix("@1"), quick)
+    base, _, variant = engine.partition("@")
+    records = CASES[case](size, base, quick)
     for record in records:
-        if threads:
+        if variant == "1":
             record["engine"] = "kernel-1-thread"
+        elif variant == "spin":
+            record["engine"] = "kernel-spin"
         record["peak_rss_mb"] = round(_peak_rss_mb(), 1)
         record["quick"] = quick
     return records
@@ -105,6 +110,9 @@ def run_job(job: Job, quick: bool) -> list[Record]:
     environment = dict(os.environ)
     if engine.endswith("@1"):
         environment["NUMBA_NUM_THREADS"] = "1"
+    if engine.endswith("@spin"):
+        environment.pop("OMP_WAIT_POLICY", None)
+        environment["GOMP_SPINCOUNT"] = "300000"
     command = [sys.executable, "-m", "wingfield.bench.runner", "--child", case, engine, str(size)]
     if quick:
         command.append("--quick")
@@ -142,7 +150,7 @@ def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> R
 def add_ratios(records: list[Record]) -> list[Record]:
     """Add a ``ratios`` mapping to the kernel records that have something to compare to."""
     for record in records:
-        if record["engine"] not in ("kernel", "kernel-1-thread"):
+        if record["engine"] not in ("kernel", "kernel-1-thread", "kernel-spin"):
             continue
         ratios: dict[str, float] = {}
         n_agents = record["n_agents"]
@@ -161,7 +169,7 @@ def add_ratios(records: list[Record]) -> list[Record]:
             if tree is not None:
                 ratios["vs_numpy_ckdtree"] = rate / tree["agent_steps_per_s"]
             ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
-            if record["engine"] == "kernel":
+            if record["engine"] in ("kernel", "kernel-spin"):
                 ratios["vs_rvo2_2_threads_2.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_low"]
                 ratios["vs_rvo2_2_threads_4.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_high"]
         elif record["case"] in ("latency", "encounters"):
