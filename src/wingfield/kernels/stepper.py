@@ -391,6 +391,50 @@ def _separation_scan(
     closest_ratio[agent] = best
 
 
+@njit(cache=True, inline="always")
+def _slot_pair(
+    own_x: float,
+    own_y: float,
+    own_vx: float,
+    own_vy: float,
+    own_cutoff_squared: float,
+    low: int,
+    high: int,
+    index: int,
+    other_x: float,
+    other_y: float,
+    other_vx: float,
+    other_vy: float,
+    other_cutoff_squared: float,
+    b: float,
+    k_rep0: float,
+    gamma: float,
+    gradient: bool,
+    band: float,
+    reference: float,
+    near_boost: float,
+    near_reach_squared: float,
+    near_slope: float,
+) -> tuple[float, float]:
+    """The guided pair force of a body on a UAV in the pair-once pass, or zero where the
+    body lies beyond either's cutoff or its slot ``index`` outside ``low:high`` (the
+    UAV's own range within the union the loop runs over)."""
+    dx = own_x - other_x
+    dy = own_y - other_y
+    fx, fy = guided_pair(
+        dx, dy, own_vx - other_vx, own_vy - other_vy, b, k_rep0, gamma, gradient, band,
+        reference, near_boost, near_reach_squared, near_slope,
+    )  # fmt: skip
+    distance_squared = dx * dx + dy * dy
+    near = (
+        (distance_squared <= other_cutoff_squared)
+        & (distance_squared <= own_cutoff_squared)
+        & (index >= low)
+        & (index < high)
+    )
+    return (fx if near else 0.0), (fy if near else 0.0)
+
+
 def _swarm_step_source(
     position: FloatArray,
     course: FloatArray,
@@ -583,38 +627,20 @@ def _swarm_step_source(
                             other_vx = body_vx[other]
                             other_vy = body_vy[other]
                             other_cutoff_squared = body_cutoff_squared[other]
-                            dx = a_x - other_x
-                            dy = a_y - other_y
-                            ax, ay = guided_pair(
-                                dx, dy, a_vx - other_vx, a_vy - other_vy, shared_radius,
-                                k_rep0, gamma, gradient, band, reference, near_boost,
-                                near_reach_squared, near_slope,
+                            ax, ay = _slot_pair(
+                                a_x, a_y, a_vx, a_vy, a_cutoff_squared, a_low, a_high,
+                                index, other_x, other_y, other_vx, other_vy,
+                                other_cutoff_squared, shared_radius, k_rep0, gamma,
+                                gradient, band, reference, near_boost, near_reach_squared,
+                                near_slope,
                             )  # fmt: skip
-                            distance_squared = dx * dx + dy * dy
-                            near = (
-                                (distance_squared <= other_cutoff_squared)
-                                & (distance_squared <= a_cutoff_squared)
-                                & (index >= a_low)
-                                & (index < a_high)
-                            )
-                            ax = ax if near else 0.0
-                            ay = ay if near else 0.0
-                            dx = b_x - other_x
-                            dy = b_y - other_y
-                            bx, by = guided_pair(
-                                dx, dy, b_vx - other_vx, b_vy - other_vy, shared_radius,
-                                k_rep0, gamma, gradient, band, reference, near_boost,
-                                near_reach_squared, near_slope,
+                            bx, by = _slot_pair(
+                                b_x, b_y, b_vx, b_vy, b_cutoff_squared, b_low, b_high,
+                                index, other_x, other_y, other_vx, other_vy,
+                                other_cutoff_squared, shared_radius, k_rep0, gamma,
+                                gradient, band, reference, near_boost, near_reach_squared,
+                                near_slope,
                             )  # fmt: skip
-                            distance_squared = dx * dx + dy * dy
-                            near = (
-                                (distance_squared <= other_cutoff_squared)
-                                & (distance_squared <= b_cutoff_squared)
-                                & (index >= b_low)
-                                & (index < b_high)
-                            )
-                            bx = bx if near else 0.0
-                            by = by if near else 0.0
                             push_ax += ax
                             push_ay += ay
                             push_bx += bx
