@@ -67,6 +67,39 @@ def vector_length(x: float, y: float) -> float:
     return math.hypot(x, y)
 
 
+#: The parameter columns of the guided pair, in :func:`pair_parameters`' order.
+PAIR_COLUMNS = (
+    P_K_REP0,
+    P_GAMMA,
+    P_GRADIENT,
+    P_BAND,
+    P_REFERENCE_RADIUS,
+    P_NEAR_BOOST,
+    P_NEAR_REACH_SQUARED,
+    P_NEAR_SLOPE,
+)
+
+
+@njit(cache=True, inline="always")
+def pair_parameters(
+    row: FloatArray,
+) -> tuple[float, float, bool, float, float, float, float, float]:
+    """The guided pair's parameters from a parameter row (``PAIR_COLUMNS``), in the order
+    :func:`~wingfield.kernels._pair.guided_pair` takes them after ``b``: ``k_rep0``,
+    ``gamma``, ``gradient`` (a bool), ``band``, ``reference_radius``, ``near_boost``,
+    ``near_reach_squared``, ``near_slope``."""
+    return (
+        row[P_K_REP0],
+        row[P_GAMMA],
+        row[P_GRADIENT] != 0.0,
+        row[P_BAND],
+        row[P_REFERENCE_RADIUS],
+        row[P_NEAR_BOOST],
+        row[P_NEAR_REACH_SQUARED],
+        row[P_NEAR_SLOPE],
+    )
+
+
 @njit(cache=True, inline="always")
 def repulsion_range(
     own_x: float,
@@ -91,14 +124,8 @@ def repulsion_range(
     count, shared by the threads) and no negative-index wraparound, so the loads stay
     contiguous.
     """
-    k_rep0 = row[P_K_REP0]
-    gamma = row[P_GAMMA]
-    gradient = row[P_GRADIENT] != 0.0
-    band = row[P_BAND]
-    reference = row[P_REFERENCE_RADIUS]
-    near_boost = row[P_NEAR_BOOST]
-    near_reach_squared = row[P_NEAR_REACH_SQUARED]
-    near_slope = row[P_NEAR_SLOPE]
+    (k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+     near_slope) = pair_parameters(row)  # fmt: skip
     push_x = 0.0
     push_y = 0.0
     for index in range(max(0, last - first)):
@@ -209,14 +236,8 @@ def obstacle_repulsion(
     row: FloatArray,
 ) -> tuple[float, float]:
     """The guided repulsion of the obstacles (within their cutoff) on one agent."""
-    k_rep0 = row[P_K_REP0]
-    gamma = row[P_GAMMA]
-    gradient = row[P_GRADIENT] != 0.0
-    band = row[P_BAND]
-    reference = row[P_REFERENCE_RADIUS]
-    near_boost = row[P_NEAR_BOOST]
-    near_reach_squared = row[P_NEAR_REACH_SQUARED]
-    near_slope = row[P_NEAR_SLOPE]
+    (k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+     near_slope) = pair_parameters(row)  # fmt: skip
     push_x = 0.0
     push_y = 0.0
     for obstacle in range(obstacle_position.shape[0]):

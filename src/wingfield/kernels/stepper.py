@@ -48,6 +48,7 @@ from wingfield.kernels._step import (
     attraction_force,
     bank_from_force,
     obstacle_repulsion,
+    pair_parameters,
     repulsion_range,
     segment_distance,
 )
@@ -133,17 +134,7 @@ def guidance_parameter_row(params: GuidanceParams, dt: float) -> FloatArray:
 #: Agents per block of the parallel step (the model step vectorises across a block).
 _BLOCK = 256
 #: The parameter columns that enter the pair force.
-_REPULSION_COLUMNS = [
-    _step.P_REPEL,
-    _step.P_K_REP0,
-    _step.P_GAMMA,
-    _step.P_GRADIENT,
-    _step.P_BAND,
-    _step.P_REFERENCE_RADIUS,
-    _step.P_NEAR_BOOST,
-    _step.P_NEAR_REACH_SQUARED,
-    _step.P_NEAR_SLOPE,
-]
+_REPULSION_COLUMNS = [_step.P_REPEL, *_step.PAIR_COLUMNS]
 #: Rows of the model step's state in ``_advance_block``.
 _X, _Y, _HEADING, _PHI, _RATE, _HELD, _STEP_LENGTH, _TURN_SCALE, _COS, _SIN, _TAN = range(11)
 _STATE_ROWS = 11
@@ -540,15 +531,8 @@ def _swarm_step_source(
             slot_of[order[slot]] = slot
             sum_x[slot] = 0.0
             sum_y[slot] = 0.0
-        shared = params[order[0]]
-        k_rep0 = shared[_step.P_K_REP0]
-        gamma = shared[_step.P_GAMMA]
-        gradient = shared[_step.P_GRADIENT] != 0.0
-        band = shared[_step.P_BAND]
-        reference = shared[_step.P_REFERENCE_RADIUS]
-        near_boost = shared[_step.P_NEAR_BOOST]
-        near_reach_squared = shared[_step.P_NEAR_REACH_SQUARED]
-        near_slope = shared[_step.P_NEAR_SLOPE]
+        (k_rep0, gamma, gradient, band, reference, near_boost, near_reach_squared,
+         near_slope) = pair_parameters(params[order[0]])  # fmt: skip
         # one radius for all: its reciprocal and scaling leave the pair loops
         shared_radius = agent_radius[order[0]]
         grid_rows = row_start.shape[0] - 1
