@@ -89,16 +89,22 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+#: The variants of a kernel job (``engine@variant``): the engine name of its records,
+#: the environment it runs with, and the variables taken out of it.
+_VARIANTS: dict[str, tuple[str, dict[str, str], tuple[str, ...]]] = {
+    "1": ("kernel-1-thread", {"NUMBA_NUM_THREADS": "1"}, ()),
+    "spin": ("kernel-spin", {"GOMP_SPINCOUNT": "300000"}, ("OMP_WAIT_POLICY",)),
+}
+
+
 def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
     from wingfield.bench.cases import CASES
 
     base, _, variant = engine.partition("@")
     records = CASES[case](size, base, quick)
     for record in records:
-        if variant == "1":
-            record["engine"] = "kernel-1-thread"
-        elif variant == "spin":
-            record["engine"] = "kernel-spin"
+        if variant:
+            record["engine"] = _VARIANTS[variant][0]
         record["peak_rss_mb"] = round(_peak_rss_mb(), 1)
         record["quick"] = quick
     return records
@@ -108,11 +114,12 @@ def run_job(job: Job, quick: bool) -> list[Record]:
     """Run one job in a fresh Python process and return its records."""
     case, engine, size = job
     environment = dict(os.environ)
-    if engine.endswith("@1"):
-        environment["NUMBA_NUM_THREADS"] = "1"
-    if engine.endswith("@spin"):
-        environment.pop("OMP_WAIT_POLICY", None)
-        environment["GOMP_SPINCOUNT"] = "300000"
+    _, _, variant = engine.partition("@")
+    if variant:
+        _, setting, removed = _VARIANTS[variant]
+        for name in removed:
+            environment.pop(name, None)
+        environment.update(setting)
     command = [sys.executable, "-m", "wingfield.bench.runner", "--child", case, engine, str(size)]
     if quick:
         command.append("--quick")
