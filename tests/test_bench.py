@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,6 +41,61 @@ def test_swarm_case_reports_agent_steps(engine: str) -> None:
     assert record["steps"] == 50 and record["agent_steps_per_s"] is not None
     if engine == "kernel":
         assert record["violations"] == 0
+
+
+def test_rvo2_flies_the_same_circle_and_keeps_its_agents_apart(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rvo2 = pytest.importorskip("wingfield.bench.rvo2")
+    try:
+        sources = rvo2.rvo2_sources()
+    except rvo2.RVO2UnavailableError as error:
+        pytest.skip(str(error))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    program, seconds = rvo2.build_circle(sources)
+    assert program.parent == tmp_path / "wingfield" and seconds > 0.0
+    # built once: the second call finds the program
+    assert rvo2.build_circle(sources) == (program, 0.0)
+    flown = rvo2.fly_circle(40, 20, 2, threads=1)
+    assert flown.threads == 1 and flown.steps == 20 and len(flown.seconds) == 2
+    assert all(value > 0.0 for value in flown.seconds)
+    # 40 agents 320 m out, 50 m apart: ORCA keeps them beyond two radii
+    assert flown.violations == 0 and 1.0 < flown.closest_over_b < 2.0
+    (record,) = cases.swarm(40, "rvo2", quick=True)
+    _check(record, "swarm")
+    assert record["engine"] == "rvo2" and record["agent_steps_per_s"] is not None
+
+
+def test_rvo2_without_its_sources_gives_a_record_that_says_why(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rvo2 = pytest.importorskip("wingfield.bench.rvo2")
+    monkeypatch.setenv(rvo2.SOURCE_VARIABLE, str(tmp_path))
+    with pytest.raises(rvo2.RVO2UnavailableError, match="RVO2's sources not found"):
+        rvo2.rvo2_sources()
+    (record,) = cases.swarm(40, "rvo2", quick=True)
+    _check(record, "swarm")
+    assert record["agent_steps_per_s"] is None and "pip install" in record["unavailable"]
+    assert "not run" in runner.format_table([record])
+
+
+def test_rvo2_build_failure_is_reported_not_raised_as_a_traceback(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rvo2 = pytest.importorskip("wingfield.bench.rvo2")
+    for unit in ("Agent.cc", "KdTree.cc", "Line.cc", "Obstacle.cc", "RVOSimulator.cc",
+                 "Vector2.cc"):  # fmt: skip
+        (tmp_path / unit).write_text("this is not C++\n")
+    monkeypatch.setenv(rvo2.SOURCE_VARIABLE, str(tmp_path))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    try:
+        rvo2._compiler()
+    except rvo2.RVO2UnavailableError as error:
+        pytest.skip(str(error))
+    with pytest.raises(rvo2.RVO2UnavailableError, match="building RVO2's circle failed"):
+        rvo2.build_circle()
+    # nothing half-built is left to be mistaken for the program
+    assert not list((tmp_path / "cache" / "wingfield").glob("rvo2-circle-*"))
 
 
 def test_traffic_case_flies_until_every_uav_arrives() -> None:
@@ -104,11 +160,20 @@ def test_ratios_compare_kernels_to_their_baselines() -> None:
             record("allpairs", "probe", 1000, pair_evals_per_s=8e8),
             record("swarm", "kernel", 5000, agent_steps_per_s=5e6),
             record("swarm", "numpy+ckdtree", 5000, agent_steps_per_s=1e6),
+            record("swarm", "rvo2", 5000, agent_steps_per_s=4e6),
+            record("swarm", "kernel-1-thread", 5000, agent_steps_per_s=3e6),
+            record("swarm", "rvo2-1-thread", 5000, agent_steps_per_s=2e6),
+            record("swarm", "kernel", 1000, agent_steps_per_s=2e6),
+            record("swarm", "rvo2", 1000, agent_steps_per_s=None),
         ]
     )
     assert records[0]["ratios"] == {"vs_numpy": 30.0, "vs_probe": 0.75, "vs_bound_9e8": 0.667}
     assert records[3]["ratios"]["vs_numpy_ckdtree"] == 5.0
     assert records[3]["ratios"]["vs_rvo2_2_threads_4.9e6"] == pytest.approx(1.02, abs=1e-3)
+    # RVO2 measured in the run: each kernel against RVO2 on as many threads
+    assert records[3]["ratios"]["vs_rvo2_measured"] == 1.25
+    assert records[6]["ratios"]["vs_rvo2_measured"] == 1.5
+    assert "vs_rvo2_measured" not in records[8]["ratios"]  # RVO2 was not available
     assert "ratios" not in records[1]
     table = runner.format_table(records)
     assert "vs_numpy = 30" in table

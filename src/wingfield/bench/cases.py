@@ -11,6 +11,7 @@ time is ``compile_s``); the best of a few repetitions is kept where a case is sh
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -321,7 +322,9 @@ def swarm(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
     """The circle: N UAVs to their antipodes, the first 200 steps (50 with ``quick``).
 
     The best of :data:`SWARM_FLIGHTS` flights (one with ``quick``) is reported, with the
-    median as ``median_agent_steps_per_s``.
+    median as ``median_agent_steps_per_s``. Engines: ``kernel`` (:class:`CompiledSwarm`
+    with the default law), ``numpy+ckdtree`` (:class:`NumpyTreeSwarm`) and ``rvo2``
+    (RVO2's ORCA on the same circle, :mod:`wingfield.bench.rvo2`).
     """
     steps = 50 if quick else 200
     flights = 1 if quick else SWARM_FLIGHTS
@@ -347,23 +350,59 @@ def swarm(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
         seconds = _flight_seconds(lambda: NumpyTreeSwarm(scenario, cutoff), steps, flights)
         compile_s = None
         violations = None
+    elif engine == "rvo2":
+        return [_rvo2_swarm(n_agents, steps, flights)]
     else:
-        raise ValueError(f"swarm engine must be kernel or numpy+ckdtree, got {engine!r}")
+        raise ValueError(f"swarm engine must be kernel, numpy+ckdtree or rvo2, got {engine!r}")
+    return [_swarm_record(engine, n_agents, steps, seconds, violations, compile_s)]
+
+
+def _swarm_record(
+    engine: str,
+    n_agents: int,
+    steps: int,
+    seconds: list[float],
+    violations: int | None,
+    compile_s: float | None,
+    **values: Any,
+) -> Record:
     best = min(seconds)
-    return [
-        _record(
-            "swarm",
-            engine,
-            n_agents,
-            steps=steps,
-            agent_steps_per_s=n_agents * steps / best,
-            median_agent_steps_per_s=n_agents * steps / float(np.median(seconds)),
-            flights=flights,
-            violations=violations,
-            seconds=best,
-            compile_s=compile_s,
-        )
-    ]
+    return _record(
+        "swarm",
+        engine,
+        n_agents,
+        steps=steps,
+        agent_steps_per_s=n_agents * steps / best,
+        median_agent_steps_per_s=n_agents * steps / float(np.median(seconds)),
+        flights=len(seconds),
+        violations=violations,
+        seconds=best,
+        compile_s=compile_s,
+        **values,
+    )
+
+
+def _rvo2_swarm(n_agents: int, steps: int, flights: int) -> Record:
+    """The circle flown by RVO2 (see :mod:`wingfield.bench.rvo2`), on as many threads as
+    the kernel gets (``NUMBA_NUM_THREADS``, else every core); where RVO2 cannot be built,
+    a record without figures that says why."""
+    from wingfield.bench.rvo2 import RVO2UnavailableError, fly_circle
+
+    threads = int(os.environ.get("NUMBA_NUM_THREADS") or os.cpu_count() or 1)
+    try:
+        flown = fly_circle(n_agents, steps, flights, threads=threads)
+    except RVO2UnavailableError as error:
+        return _record("swarm", "rvo2", n_agents, steps=steps, unavailable=str(error))
+    return _swarm_record(
+        "rvo2",
+        n_agents,
+        flown.steps,
+        list(flown.seconds),
+        flown.violations,
+        flown.build_seconds,
+        threads=flown.threads,
+        closest_over_b=flown.closest_over_b,
+    )
 
 
 def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[Record]:

@@ -8,9 +8,10 @@ adds the ratios that the performance page reports:
 - ``allpairs`` kernel against plain numpy, against the compute-bound probe measured in
   the same run, and against the reference bound of 9e8 pair evaluations/s (the
   estimate for the Cauchy pair on this kind of 2-core machine);
-- ``swarm`` kernel against numpy + scipy's cKDTree, and against RVO2's published
-  figures for its Circle benchmark on this machine kind (not measured here: RVO2 is
-  not a dependency): 1.7e6 agent-steps/s on one thread, 2.9-4.9e6 on two.
+- ``swarm`` kernel against numpy + scipy's cKDTree; against RVO2 flown on the same
+  circle in the same run, on as many threads (where RVO2's sources and a C++ compiler
+  are at hand, :mod:`wingfield.bench.rvo2`); and against the figures the issue quotes
+  for RVO2 on this machine kind: 1.7e6 agent-steps/s on one thread, 2.9-4.9e6 on two.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ Job = tuple[str, str, int]
 #: one thread (``NUMBA_NUM_THREADS=1``); ``kernel@spin``: on two, with GNU OpenMP's own
 #: wait policy (threads spin up to ``GOMP_SPINCOUNT=300000`` times between parallel
 #: regions) instead of wingfield's passive default, as on a machine the swarm has to itself.
+#: ``rvo2`` right after the kernel it is compared with (this machine's speed drifts from
+#: one minute to the next); without RVO2 its records say why and carry no figures.
 FULL_JOBS: tuple[Job, ...] = (
     ("allpairs", "kernel", 1000),
     ("allpairs", "numpy", 1000),
@@ -53,7 +56,9 @@ FULL_JOBS: tuple[Job, ...] = (
     ("swarm", "kernel", 1000),
     ("swarm", "numpy+ckdtree", 1000),
     ("swarm", "kernel", 5000),
+    ("swarm", "rvo2", 5000),
     ("swarm", "kernel@1", 5000),
+    ("swarm", "rvo2@1", 5000),
     ("swarm", "kernel@spin", 5000),
     ("swarm", "numpy+ckdtree", 5000),
     ("traffic", "kernel", 1000),
@@ -69,6 +74,7 @@ QUICK_JOBS: tuple[Job, ...] = (
     ("allpairs", "probe", 1000),
     ("swarm", "kernel", 1000),
     ("swarm", "numpy+ckdtree", 1000),
+    ("swarm", "rvo2", 1000),
     ("traffic", "kernel", 100),
     ("latency", "kernel", 200),
     ("latency", "numpy", 200),
@@ -89,11 +95,11 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-#: The variants of a kernel job (``engine@variant``): the engine name of its records,
+#: The variants of a job (``engine@variant``): the suffix of its records' engine name,
 #: the environment it runs with, and the variables taken out of it.
 _VARIANTS: dict[str, tuple[str, dict[str, str], tuple[str, ...]]] = {
-    "1": ("kernel-1-thread", {"NUMBA_NUM_THREADS": "1"}, ()),
-    "spin": ("kernel-spin", {"GOMP_SPINCOUNT": "300000"}, ("OMP_WAIT_POLICY",)),
+    "1": ("-1-thread", {"NUMBA_NUM_THREADS": "1"}, ()),
+    "spin": ("-spin", {"GOMP_SPINCOUNT": "300000"}, ("OMP_WAIT_POLICY",)),
 }
 
 
@@ -104,7 +110,7 @@ def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
     records = CASES[case](size, base, quick)
     for record in records:
         if variant:
-            record["engine"] = _VARIANTS[variant][0]
+            record["engine"] = base + _VARIANTS[variant][0]
         record["peak_rss_mb"] = round(_peak_rss_mb(), 1)
         record["quick"] = quick
     return records
@@ -175,6 +181,14 @@ def add_ratios(records: list[Record]) -> list[Record]:
             tree = _find(records, "swarm", "numpy+ckdtree", n_agents)
             if tree is not None:
                 ratios["vs_numpy_ckdtree"] = rate / tree["agent_steps_per_s"]
+            measured = _find(
+                records,
+                "swarm",
+                "rvo2-1-thread" if record["engine"] == "kernel-1-thread" else "rvo2",
+                n_agents,
+            )
+            if measured is not None and measured["agent_steps_per_s"] is not None:
+                ratios["vs_rvo2_measured"] = rate / measured["agent_steps_per_s"]
             ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
             if record["engine"] in ("kernel", "kernel-spin"):
                 ratios["vs_rvo2_2_threads_2.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_low"]
@@ -234,6 +248,11 @@ def format_table(records: Sequence[Record]) -> str:
     for record in records:
         for name, value in record.get("ratios", {}).items():
             lines.append(f"{record['case']} N={record['n_agents']}: {name} = {value:.3g}")
+        if record.get("unavailable"):
+            lines.append(
+                f"{record['case']} {record['engine']} N={record['n_agents']} not run: "
+                f"{record['unavailable']}"
+            )
     return "\n".join(lines)
 
 

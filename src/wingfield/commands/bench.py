@@ -41,7 +41,9 @@ def add_parser(commands: Any) -> None:
         "bench",
         help="run the speed benchmarks (compiled kernels against numpy and the limits)",
         description="Run the benchmark cases (allpairs, swarm, traffic, latency, encounters), "
-        "each in a fresh process, and print a table or JSON records with the ratios.",
+        "each in a fresh process, and print a table or JSON records with the ratios. The "
+        "swarm case also flies RVO2 (ORCA) on its circle where RVO2's sources are installed "
+        "(pip install 'wingfield[rvo2]') and a C++ compiler with OpenMP is at hand.",
     )
     bench.add_argument("--quick", action="store_true", help="small sizes, well under a minute")
     bench.add_argument("--json", action="store_true", help="print a JSON list of records")
