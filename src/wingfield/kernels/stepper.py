@@ -74,7 +74,13 @@ __all__ = [
     "simulate_compiled",
 ]
 
-_REASSOCIATE = {"reassoc", "contract"}
+#: Reassociation only, no fused multiply-adds (``contract``): with them, the code numba
+#: compiles in a fresh process and the same code loaded from its on-disk cache rounded a
+#: few bank commands differently (1 ulp, 2 of 1000 UAVs of random traffic on the third
+#: step), and a chaotic crowd then flew another flight on the first run than on every
+#: later one. Without them both agree bit for bit (3500 steps of that crowd); the
+#: 5000-UAV circle is 11-13 % slower.
+_REASSOCIATE = {"reassoc"}
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
