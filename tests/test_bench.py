@@ -121,7 +121,7 @@ def test_encounters_case_reports_encounters_per_second() -> None:
 
 def test_unknown_engine_is_refused() -> None:
     with pytest.raises(ValueError, match="engine"):
-        cases.swarm(10, "rvo2")
+        cases.swarm(10, "orca")
 
 
 def test_circle_scenario_puts_each_uav_opposite_its_goal() -> None:
