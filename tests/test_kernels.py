@@ -698,13 +698,14 @@ def test_large_swarms_give_the_same_results_on_one_thread_and_two() -> None:
 @pytest.mark.parametrize(
     ("given", "policy"),
     [
-        ({}, "PASSIVE"),
-        ({"OMP_WAIT_POLICY": "ACTIVE"}, "ACTIVE"),
-        ({"GOMP_SPINCOUNT": "300000"}, None),
+        ({}, (None, "3000")),
+        ({"OMP_WAIT_POLICY": "PASSIVE"}, ("PASSIVE", None)),
+        ({"OMP_WAIT_POLICY": "ACTIVE"}, ("ACTIVE", None)),
+        ({"GOMP_SPINCOUNT": "300000"}, (None, "300000")),
     ],
 )
-def test_kernels_wait_passively_unless_the_environment_chooses(
-    given: dict[str, str], policy: str | None
+def test_kernels_spin_briefly_unless_the_environment_chooses(
+    given: dict[str, str], policy: tuple[str | None, str | None]
 ) -> None:
     import os
     import subprocess
@@ -716,11 +717,14 @@ def test_kernels_wait_passively_unless_the_environment_chooses(
         if key not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
     }
     environment.update(given)
-    code = "import os, wingfield.kernels; print(os.environ.get('OMP_WAIT_POLICY'))"
+    code = (
+        "import os, wingfield.kernels; "
+        "print(os.environ.get('OMP_WAIT_POLICY'), os.environ.get('GOMP_SPINCOUNT'))"
+    )
     completed = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=environment, check=True
     )
-    assert completed.stdout.strip() == str(policy)
+    assert completed.stdout.split() == [str(value) for value in policy]
 
 
 _FLIGHT_HASH = """

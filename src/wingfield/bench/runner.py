@@ -27,6 +27,7 @@ from typing import Any
 
 __all__ = [
     "FULL_JOBS",
+    "KERNEL_ENGINES",
     "QUICK_JOBS",
     "REFERENCE",
     "add_ratios",
@@ -43,7 +44,8 @@ Job = tuple[str, str, int]
 #: encounters for encounters, rows of the probe. ``kernel@1``: the compiled kernel on
 #: one thread (``NUMBA_NUM_THREADS=1``); ``kernel@spin``: on two, with GNU OpenMP's own
 #: wait policy (threads spin up to ``GOMP_SPINCOUNT=300000`` times between parallel
-#: regions) instead of wingfield's passive default, as on a machine the swarm has to itself.
+#: regions) instead of wingfield's short spin (3000), as on a machine the swarm has to
+#: itself; ``kernel@passive``: threads that sleep at once (``OMP_WAIT_POLICY=PASSIVE``).
 #: ``rvo2`` right after the kernel it is compared with (this machine's speed drifts from
 #: one minute to the next); without RVO2 its records say why and carry no figures.
 FULL_JOBS: tuple[Job, ...] = (
@@ -60,6 +62,7 @@ FULL_JOBS: tuple[Job, ...] = (
     ("swarm", "kernel@1", 5000),
     ("swarm", "rvo2@1", 5000),
     ("swarm", "kernel@spin", 5000),
+    ("swarm", "kernel@passive", 5000),
     ("swarm", "numpy+ckdtree", 5000),
     ("traffic", "kernel", 1000),
     ("latency", "kernel", 200),
@@ -90,6 +93,10 @@ REFERENCE = {
 }
 
 
+#: The engine names of the kernel records (the variants included), which get ratios.
+KERNEL_ENGINES = ("kernel", "kernel-1-thread", "kernel-spin", "kernel-passive")
+
+
 def _peak_rss_mb() -> float:
     # Linux reports kilobytes
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -100,6 +107,7 @@ def _peak_rss_mb() -> float:
 _VARIANTS: dict[str, tuple[str, dict[str, str], tuple[str, ...]]] = {
     "1": ("-1-thread", {"NUMBA_NUM_THREADS": "1"}, ()),
     "spin": ("-spin", {"GOMP_SPINCOUNT": "300000"}, ("OMP_WAIT_POLICY",)),
+    "passive": ("-passive", {"OMP_WAIT_POLICY": "PASSIVE"}, ("GOMP_SPINCOUNT",)),
 }
 
 
@@ -163,7 +171,7 @@ def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> R
 def add_ratios(records: list[Record]) -> list[Record]:
     """Add a ``ratios`` mapping to the kernel records that have something to compare to."""
     for record in records:
-        if record["engine"] not in ("kernel", "kernel-1-thread", "kernel-spin"):
+        if record["engine"] not in KERNEL_ENGINES:
             continue
         ratios: dict[str, float] = {}
         n_agents = record["n_agents"]
@@ -190,7 +198,7 @@ def add_ratios(records: list[Record]) -> list[Record]:
             if measured is not None and measured["agent_steps_per_s"] is not None:
                 ratios["vs_rvo2_measured"] = rate / measured["agent_steps_per_s"]
             ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
-            if record["engine"] in ("kernel", "kernel-spin"):
+            if record["engine"] != "kernel-1-thread":
                 ratios["vs_rvo2_2_threads_2.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_low"]
                 ratios["vs_rvo2_2_threads_4.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_high"]
         elif record["case"] in ("latency", "encounters"):

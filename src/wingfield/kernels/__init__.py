@@ -3,20 +3,24 @@
 An additional engine next to the numpy library; importing this package compiles nothing
 until first use (kernels are cached on disk after the first compilation).
 
-Threads: numba's OpenMP layer is asked to wait passively between parallel regions
-(``OMP_WAIT_POLICY=PASSIVE``, unless the environment sets ``OMP_WAIT_POLICY`` or
-``GOMP_SPINCOUNT``). With GNU OpenMP's default policy on a machine busy with other work,
-every parallel region of a step was measured to wait about a scheduler time slice (a
-floor of 17 ms per step on 2 cores, against 1.2 ms with passive waiting for 1000 UAVs).
-On a machine the swarm has to itself, ``GOMP_SPINCOUNT=300000`` (GNU OpenMP's own
-default, which the C++ libraries it is compared with run under) lets the threads spin
-between regions instead: 1.1-1.6x on the 5000-UAV circle here, but 15x slower when two
-such processes share two cores (see ``docs/performance.md``).
+Threads: numba's OpenMP layer is asked to spin briefly between parallel regions and then
+sleep (``GOMP_SPINCOUNT=3000``, unless the environment sets ``OMP_WAIT_POLICY`` or
+``GOMP_SPINCOUNT``). With GNU OpenMP's default (300000 spins) on a machine busy with other
+work, every parallel region of a step was measured to wait about a scheduler time slice
+(a floor of 17 ms per step on 2 cores, against 1.2 ms with passive waiting for 1000
+UAVs), and two such processes sharing two cores ran 15x slower. A short spin covers the
+gaps between the regions of one step: on the 5000-UAV circle it measured about 1.1x
+passive waiting (``OMP_WAIT_POLICY=PASSIVE``) alone, and the same as passive waiting when
+two processes share the cores; the full spin is faster still on a machine the swarm has
+to itself (see ``docs/performance.md``).
 """
 
 from __future__ import annotations
 
 import os
 
+#: Spins of GNU OpenMP's threads between parallel regions before they sleep.
+SPIN_COUNT = 3000
+
 if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
+    os.environ["GOMP_SPINCOUNT"] = str(SPIN_COUNT)
