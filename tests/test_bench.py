@@ -83,8 +83,7 @@ def test_rvo2_build_failure_is_reported_not_raised_as_a_traceback(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     rvo2 = pytest.importorskip("wingfield.bench.rvo2")
-    for unit in ("Agent.cc", "KdTree.cc", "Line.cc", "Obstacle.cc", "RVOSimulator.cc",
-                 "Vector2.cc"):  # fmt: skip
+    for unit in rvo2._UNITS:
         (tmp_path / unit).write_text("this is not C++\n")
     monkeypatch.setenv(rvo2.SOURCE_VARIABLE, str(tmp_path))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))

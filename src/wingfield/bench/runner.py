@@ -93,10 +93,6 @@ REFERENCE = {
 }
 
 
-#: The engine names of the kernel records (the variants included), which get ratios.
-KERNEL_ENGINES = ("kernel", "kernel-1-thread", "kernel-spin", "kernel-passive")
-
-
 def _peak_rss_mb() -> float:
     # Linux reports kilobytes
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -109,6 +105,8 @@ _VARIANTS: dict[str, tuple[str, dict[str, str], tuple[str, ...]]] = {
     "spin": ("-spin", {"GOMP_SPINCOUNT": "300000"}, ("OMP_WAIT_POLICY",)),
     "passive": ("-passive", {"OMP_WAIT_POLICY": "PASSIVE"}, ("GOMP_SPINCOUNT",)),
 }
+#: The engine names of the kernel records (its variants included), which get ratios.
+KERNEL_ENGINES = ("kernel", *(f"kernel{suffix}" for suffix, _, _ in _VARIANTS.values()))
 
 
 def _child(case: str, engine: str, size: int, quick: bool) -> list[Record]:
