@@ -24,8 +24,12 @@ compiler can vectorise loops over bodies.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import cast
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core.extending import intrinsic
 
 from wingfield.fields.cauchy import MAJOR_AXIS_OFFSET
 
@@ -33,9 +37,11 @@ __all__ = [
     "cauchy_pair",
     "closing_sine",
     "finite_or_zero",
+    "fused_multiply_add",
     "guided_pair",
     "guided_unit_pair",
     "half_pi_sine",
+    "multiply_add",
     "projected_pair",
     "tie_break_position",
     "unit_pair",
@@ -71,6 +77,36 @@ _S19 = -4.377065467313739e-14
 _S21 = 2.571422892860472e-16
 
 
+def _fused_multiply_add_typing(typing_context, a, b, c):  # type: ignore[no-untyped-def]
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def generate(context, builder, signature, arguments):  # type: ignore[no-untyped-def]
+        double = ir.DoubleType()
+        function_type = ir.FunctionType(double, [double, double, double])
+        function = builder.module.declare_intrinsic("llvm.fma", [double], function_type)
+        return builder.call(function, arguments)
+
+    return signature, generate
+
+
+#: ``fused_multiply_add(a, b, c)``: ``a * b + c`` rounded once, LLVM's ``fma`` intrinsic
+#: (an instruction on x86-64 with FMA3, a correctly rounded library call elsewhere), in
+#: every compilation alike; callable in compiled code only. Written out where the
+#: compiler must not decide: its contraction of ``a * b + c`` (``fastmath``
+#: ``contract``) differs between a fresh compilation and parallel code loaded from
+#: numba's cache.
+fused_multiply_add = cast(
+    "Callable[[float, float, float], float]", intrinsic(_fused_multiply_add_typing)
+)
+
+
+@njit(cache=True, inline="always")
+def multiply_add(a: float, b: float, c: float, fused: bool) -> float:
+    """``a * b + c``: rounded once with ``fused`` (:func:`fused_multiply_add`), else
+    as the compilation's ``fastmath`` flags allow."""
+    return fused_multiply_add(a, b, c) if fused else a * b + c
+
+
 @njit(cache=True, inline="always")
 def half_pi_sine(x: float) -> float:
     """``sin(pi x / 2)`` for ``x`` in [-1, 1], as a polynomial (error below 3e-16)."""
@@ -89,21 +125,22 @@ def half_pi_sine(x: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def closing_sine(xi: float) -> float:
+def closing_sine(xi: float, fused: bool = False) -> float:
     """``sin(pi xi / 2)`` for ``xi`` in [-1, 1], a minimax polynomial of degree 15.
 
     Maximum error 4.4e-16 on [-1, 1] (measured against ``numpy.sin`` on 2e6 points; the
     polynomial itself is within 1.8e-16 of the sine). Two terms shorter than the Taylor
-    polynomial of :func:`half_pi_sine` for the same accuracy.
+    polynomial of :func:`half_pi_sine` for the same accuracy. With ``fused``, each
+    Horner step is one fused multiply-add (:func:`multiply_add`): half the latency.
     """
     x2 = xi * xi
-    poly = _C13 + x2 * _C15
-    poly = _C11 + x2 * poly
-    poly = _C9 + x2 * poly
-    poly = _C7 + x2 * poly
-    poly = _C5 + x2 * poly
-    poly = _C3 + x2 * poly
-    poly = _C1 + x2 * poly
+    poly = multiply_add(x2, _C15, _C13, fused)
+    poly = multiply_add(x2, poly, _C11, fused)
+    poly = multiply_add(x2, poly, _C9, fused)
+    poly = multiply_add(x2, poly, _C7, fused)
+    poly = multiply_add(x2, poly, _C5, fused)
+    poly = multiply_add(x2, poly, _C3, fused)
+    poly = multiply_add(x2, poly, _C1, fused)
     return xi * poly
 
 
@@ -175,10 +212,16 @@ def projected_pair(
     k_rep0: float,
     gamma: float,
     gradient: bool,
+    fused: bool = False,
 ) -> tuple[float, float]:
     """:func:`unit_pair` from its projections: ``dot = q . w``, ``cross = q_x w_y - q_y w_x``,
     ``length_squared = |w|^2`` and ``product = |q|^2 |w|^2``, with ``w`` along the relative
-    velocity (``-q`` where it is zero: ``moving`` false)."""
+    velocity (``-q`` where it is zero: ``moving`` false).
+
+    With ``fused`` the chain from ``xi`` to the force is shortened for loops that wait on
+    it: the sine in fused multiply-adds, and ``D = m^2 (|w|^2 + Gamma cross^2) + Gamma
+    dot^2`` (one multiply-add after ``m^2``). Equal to the plain form to rounding.
+    """
     valid = moving & (product >= _SMALLEST_NORMAL)
     # |dot| <= sqrt(product) (Cauchy-Schwarz): |xi| exceeds 1 by rounding at most
     xi = -dot / math.sqrt(product if valid else 1.0) if valid else 0.0
@@ -188,12 +231,17 @@ def projected_pair(
     m = MAJOR_AXIS_OFFSET + xi
     m_squared = m * m
     stretch = m_squared * length_squared
-    denominator = stretch + gamma * (dot * dot + m_squared * (cross * cross))
+    if fused:
+        denominator = fused_multiply_add(
+            m_squared, length_squared + gamma * (cross * cross), gamma * (dot * dot)
+        )
+    else:
+        denominator = stretch + gamma * (dot * dot + m_squared * (cross * cross))
     keep = denominator <= _FAR
     # both zero: stretch = 0 and dot = cross = 0, so the force is exactly 0
     inverse = 1.0 / (denominator if denominator >= _SMALLEST_NORMAL else 1.0)
     # sign 2 k_rep (s / D), k_rep = k_rep0 (1 + sin(pi xi / 2)); s / D <= 1
-    amplitude = (gain * closing_sine(xi) + gain) * (stretch * inverse)
+    amplitude = multiply_add(gain, closing_sine(xi, fused), gain, fused) * (stretch * inverse)
     across = m_squared * cross
     force_x = amplitude * ((dot * wx + across * wy) * inverse)
     force_y = amplitude * ((dot * wy - sign * across * wx) * inverse)
@@ -286,6 +334,7 @@ def guided_pair(
     near_boost: float,
     near_reach_squared: float,
     near_slope: float,
+    fused: bool = False,
 ) -> tuple[float, float]:
     """One body's repulsion as :func:`wingfield.guidance.repulsive_force` sees it.
 
@@ -295,7 +344,8 @@ def guided_pair(
     ``near_slope = near_boost / (near_reach_squared - 1)``, 0 for none) and the
     reference-radius scaling (``reference_radius > 0``) are applied as in the numpy
     guidance. The boost depends on ``|rel_pos|`` only, so the pair stays odd. The pair
-    of a body with itself (``rel_pos = rel_vel = 0``) gives exactly zero.
+    of a body with itself (``rel_pos = rel_vel = 0``) gives exactly zero. ``fused``: see
+    :func:`projected_pair`.
     """
     inverse_b = 1.0 / b
     # the near boost, from the distance before the tie-break moves the position
@@ -304,7 +354,7 @@ def guided_pair(
     extra = near_slope * (near_reach_squared - (qx * qx + qy * qy))
     extra = extra if extra > 0.0 else 0.0
     lift = 1.0 + (extra if extra < near_boost else near_boost)
-    force_x, force_y = guided_unit_pair(qx, qy, vx, vy, band, k_rep0, gamma, gradient)
+    force_x, force_y = guided_unit_pair(qx, qy, vx, vy, band, k_rep0, gamma, gradient, fused)
     # selects, not min and max: those (NaN-aware) cost the vector loop about a third
     scale = b / reference_radius if reference_radius > 0.0 else 1.0
     scale = scale if scale > 1.0 else 1.0
@@ -322,6 +372,7 @@ def guided_unit_pair(
     k_rep0: float,
     gamma: float,
     gradient: bool,
+    fused: bool = False,
 ) -> tuple[float, float]:
     """:func:`unit_pair` with the head-on tie-break, at ``q = rel_pos / b``.
 
@@ -338,13 +389,16 @@ def guided_unit_pair(
     wy = vy if moving else -qy
     dot = qx * wx + qy * wy
     cross = qx * wy - qy * wx
-    inside = moving & (dot < 0.0) & (cross * cross < band * band * speed_squared)
+    band_squared = band * band * speed_squared
+    inside = moving & (dot < 0.0) & (cross * cross < band_squared)
+    # moving: |q'|^2 |v|^2 = dot^2 + cross^2; still: w = -q, so this is |q|^4 as well
+    # (fused: from the squares, so that the square root stays off the path to xi)
+    product = dot * dot + (band_squared if inside else cross * cross) if fused else 0.0
     cross = band * math.sqrt(speed_squared) if inside else cross
     length_squared = speed_squared if moving else qx * qx + qy * qy
-    # moving: |q'|^2 |v|^2 = dot^2 + cross^2; still: w = -q, so this is |q|^4 as well
-    product = dot * dot + cross * cross
+    product = product if fused else dot * dot + cross * cross
     return projected_pair(
-        dot, cross, wx, wy, length_squared, product, moving, k_rep0, gamma, gradient
+        dot, cross, wx, wy, length_squared, product, moving, k_rep0, gamma, gradient, fused
     )
 
 

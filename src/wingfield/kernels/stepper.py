@@ -165,6 +165,11 @@ def _largest_displacement_squared(
     return largest
 
 
+#: Doubles per vector in the compiled loops (256-bit registers): the pair-once pass
+#: runs its loops over whole vectors.
+_LANES = 4
+
+
 #: Partners recorded per agent per step by the separation check (more are counted).
 _PARTNERS = 8
 
@@ -418,9 +423,10 @@ def _slot_pair(
     UAV's own range within the union the loop runs over)."""
     dx = own_x - other_x
     dy = own_y - other_y
+    # fused: the pass waits on each pair's chain of operations more than on their number
     fx, fy = guided_pair(
         dx, dy, own_vx - other_vx, own_vy - other_vy, b, k_rep0, gamma, gradient, band,
-        reference, near_boost, near_reach_squared, near_slope,
+        reference, near_boost, near_reach_squared, near_slope, True,
     )  # fmt: skip
     distance_squared = dx * dx + dy * dy
     near = (
@@ -554,8 +560,8 @@ def _swarm_step_source(
                 # pairs to spread its fixed cost over. The pair forces on the two, then
                 # subtracted from the bodies: two loops, because a loop that both sums
                 # and scatters does not vectorise
-                scratch_x = np.empty(longest_row)
-                scratch_y = np.empty(longest_row)
+                scratch_x = np.empty(longest_row + _LANES - 1)
+                scratch_y = np.empty(longest_row + _LANES - 1)
                 row_first = row_start[grid_row]
                 row_last = row_start[grid_row + 1]
                 for first_slot in range(row_first, row_last, 2):
@@ -606,9 +612,12 @@ def _swarm_step_source(
                         b_low = b_first - first
                         b_high = b_last - first
                         span = max(0, last - first)
+                        # whole vectors only: the slots past the union are masked
+                        # (``index >= high``), and cheaper than a scalar remainder
+                        padded = (span + _LANES - 1) // _LANES * _LANES
                         # indices into the whole arrays: slices would cost a reference
                         # count each (atomic, and shared by the threads)
-                        for index in range(span):
+                        for index in range(padded):
                             # unsigned: no negative-index wraparound, so the loads stay
                             # contiguous vector loads
                             other = np.uint64(first + index)
@@ -874,7 +883,8 @@ class CompiledSwarm:
         self.range_skin = _SKIN_STEPS * float(np.max(self.airspeed, initial=0.0)) * dt
         self.range_builds = 0
         self._ranges: NeighbourRanges | None = None
-        self._bodies_buffer = np.empty((6, n_agents))
+        # (zeros: the pair pass reads up to ``_LANES - 1`` slots past the last body)
+        self._bodies_buffer = np.zeros((6, n_agents + _LANES - 1))
         self._pair_sums = np.empty((2, n_agents))
         #: Every agent has the same radius and repulsion parameters: with ranges, each
         #: pair is then evaluated once (the pair force is odd, see the step kernel).
