@@ -152,13 +152,18 @@ def test_cutoff_rejects_bad_input(arguments: dict[str, float], message: str) -> 
         cutoff.cutoff_radius(**arguments)
 
 
-@pytest.mark.parametrize("layout", ["uniform", "clustered", "line", "ring", "spread", "single"])
+@pytest.mark.parametrize(
+    "layout", ["uniform", "clustered", "duplicates", "line", "ring", "spread", "single"]
+)
 def test_neighbour_ranges_hold_every_neighbour_within_the_radius(layout: str) -> None:
     rng = np.random.default_rng(5)
     if layout == "uniform":
         points = rng.uniform(0.0, 2000.0, (700, 2))
     elif layout == "clustered":
         points = np.concatenate([rng.normal(c, 20.0, (150, 2)) for c in ((0, 0), (90, 0))])
+    elif layout == "duplicates":
+        # many equal coordinates: ties in the sort, in small cells and in large ones
+        points = np.round(rng.uniform(0.0, 600.0, (500, 2)) / 40.0) * 40.0
     elif layout == "line":
         points = np.stack((np.zeros(400), np.linspace(-3e4, 3e4, 400)), axis=1)
     elif layout == "ring":
@@ -177,8 +182,12 @@ def test_neighbour_ranges_hold_every_neighbour_within_the_radius(layout: str) ->
     assert row_start[0] == 0 and row_start[-1] == order.size
     assert np.all(np.diff(row_start) >= 0)
     for first, last in itertools.pairwise(row_start):
-        # each grid row is sorted by x, so that a chord of it is a contiguous slice
-        assert np.all(np.diff(x[order[first:last]]) >= 0.0)
+        # each grid row is sorted by x, so that a chord of it is a contiguous slice;
+        # stably: equal x keep the order of the points' indices
+        row_x = x[order[first:last]]
+        assert np.all(np.diff(row_x) >= 0.0)
+        ties = np.diff(row_x) == 0.0
+        assert np.all(np.diff(order[first:last])[ties] > 0)
     distance = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
     for index in range(len(points)):
         slots = np.concatenate([np.arange(first, last) for first, last in ranges[index]])

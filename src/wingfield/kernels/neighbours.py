@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
 from wingfield.fields._vectors import FloatArray, as_vectors
@@ -103,7 +103,34 @@ def build_cell_grid(
     return cell_start, order, low_x, low_y, size, columns, rows
 
 
-@njit(cache=True)
+#: Cells with at most this many points are sorted by insertion (no allocation).
+_INSERTION_SORT_UP_TO = 64
+
+
+@njit(cache=True, inline="always")
+def _first_slot(
+    sorted_values: FloatArray, low: int, high: int, value: float, after_equal: bool
+) -> int:
+    """The first slot of ``low:high`` whose value is at least ``value`` (above it, with
+    ``after_equal``): ``numpy.searchsorted`` ``left`` (``right``) plus ``low``, without the
+    slice, and with selects instead of branches (the comparisons are unpredictable)."""
+    base = low
+    remaining = high - low
+    if remaining <= 0:
+        return low
+    # the answer lies in base:base + remaining + 1 throughout
+    while remaining > 1:
+        half = remaining // 2
+        probe = sorted_values[base + half - 1]
+        below = probe <= value if after_equal else probe < value
+        base = base + half if below else base
+        remaining -= half
+    probe = sorted_values[base]
+    below = probe <= value if after_equal else probe < value
+    return base + 1 if below else base
+
+
+@njit(cache=True, parallel=True)
 def build_neighbour_ranges(
     x: FloatArray, y: FloatArray, include: NDArray[np.bool_], radius: float
 ) -> NeighbourRanges:
@@ -137,22 +164,33 @@ def build_neighbour_ranges(
         x, y, include, radius
     )
     cells = columns * rows
-    for cell in range(cells):
-        first = cell_start[cell]
-        last = cell_start[cell + 1]
-        if last - first > 1:
-            members = order[first:last].copy()
-            keys = np.empty(last - first)
-            for slot in range(last - first):
-                keys[slot] = x[members[slot]]
-            arranged = np.argsort(keys, kind="mergesort")
-            for slot in range(last - first):
-                order[first + slot] = members[arranged[slot]]
     sorted_x = np.empty(order.shape[0])
     for slot in range(order.shape[0]):
         sorted_x[slot] = x[order[slot]]
+    for cell in range(cells):
+        first = cell_start[cell]
+        last = cell_start[cell + 1]
+        if last - first > _INSERTION_SORT_UP_TO:
+            members = order[first:last].copy()
+            arranged = np.argsort(sorted_x[first:last], kind="mergesort")
+            for slot in range(last - first):
+                order[first + slot] = members[arranged[slot]]
+                sorted_x[first + slot] = x[order[first + slot]]
+        else:
+            # stable, like the merge sort, so both give the same order
+            for slot in range(first + 1, last):
+                point = order[slot]
+                key = sorted_x[slot]
+                place = slot
+                while place > first and sorted_x[place - 1] > key:
+                    order[place] = order[place - 1]
+                    sorted_x[place] = sorted_x[place - 1]
+                    place -= 1
+                order[place] = point
+                sorted_x[place] = key
     ranges = np.zeros((count, RANGE_ROWS, 2), dtype=np.int64)
-    for index in range(count):
+    # each point's ranges on their own: in parallel
+    for index in prange(count):
         if not include[index]:
             continue
         column = min(columns - 1, int((x[index] - origin_x) / size))
@@ -169,8 +207,8 @@ def build_neighbour_ranges(
             if gap > radius:
                 continue
             half_width = math.sqrt(radius * radius - gap * gap)
-            first = low + np.searchsorted(sorted_x[low:high], x[index] - half_width, "left")
-            last = low + np.searchsorted(sorted_x[low:high], x[index] + half_width, "right")
+            first = _first_slot(sorted_x, low, high, x[index] - half_width, False)
+            last = _first_slot(sorted_x, low, high, x[index] + half_width, True)
             ranges[index, offset, 0] = first
             ranges[index, offset, 1] = last
     row_start = np.empty(rows + 1, dtype=np.int64)
