@@ -178,6 +178,41 @@ def test_ratios_compare_kernels_to_their_baselines() -> None:
     assert "vs_numpy = 30" in table
 
 
+def test_repeated_jobs_keep_their_best_round_and_are_compared_round_by_round() -> None:
+    def record(engine: str, rate: float | None, started: float) -> dict[str, object]:
+        return {"case": "swarm", "engine": engine, "n_agents": 5000,
+                "agent_steps_per_s": rate, "started_s": started}  # fmt: skip
+
+    rounds = [
+        record("kernel", 4e6, 0.0),
+        record("rvo2", 5e6, 10.0),
+        record("kernel", 3e6, 20.0),  # a slow minute: both engines slow
+        record("rvo2", 2e6, 30.0),
+        record("kernel", 5e6, 40.0),
+        record("rvo2", 4e6, 50.0),
+    ]
+    merged = runner.add_ratios(runner.merge_rounds(rounds))
+    assert [(r["engine"], r["agent_steps_per_s"]) for r in merged] == [
+        ("kernel", 5e6),
+        ("rvo2", 5e6),
+    ]
+    kernel = merged[0]
+    assert kernel["round_rates"] == [4e6, 3e6, 5e6]
+    assert kernel["round_seconds"] == [0.0, 20.0, 40.0]
+    assert kernel["ratios"]["vs_rvo2_measured"] == 1.0
+    # round by round: 0.8, 1.5, 1.25
+    assert kernel["ratios"]["vs_rvo2_measured_round_median"] == 1.25
+    # an unavailable engine (no rate) in every round stays one record without rates
+    missing = runner.merge_rounds([record("rvo2", None, 0.0), record("rvo2", None, 5.0)])
+    assert len(missing) == 1 and missing[0]["round_rates"] == [None, None]
+    alone = runner.add_ratios([*missing, record("kernel", 1e6, 1.0)])[1]
+    assert "vs_rvo2_measured" not in alone["ratios"]
+    assert "vs_rvo2_measured_round_median" not in alone["ratios"]
+    # the full run alternates the swarm comparison, each job once per round
+    swarm = [job for job in runner.FULL_JOBS if job == ("swarm", "rvo2", 5000)]
+    assert len(swarm) == runner.COMPARISON_ROUNDS > 1
+
+
 def test_cli_bench_refuses_unknown_case(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--case", "nope"]) == 2
     error = capsys.readouterr().err

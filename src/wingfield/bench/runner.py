@@ -20,8 +20,10 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -33,6 +35,7 @@ __all__ = [
     "add_ratios",
     "format_table",
     "main",
+    "merge_rounds",
     "run_job",
     "run_jobs",
 ]
@@ -46,8 +49,18 @@ Job = tuple[str, str, int]
 #: wait policy (threads spin up to ``GOMP_SPINCOUNT=300000`` times between parallel
 #: regions) instead of wingfield's short spin (3000), as on a machine the swarm has to
 #: itself; ``kernel@passive``: threads that sleep at once (``OMP_WAIT_POLICY=PASSIVE``).
-#: ``rvo2`` right after the kernel it is compared with (this machine's speed drifts from
-#: one minute to the next); without RVO2 its records say why and carry no figures.
+#: ``rvo2`` right after the kernel it is compared with; that group runs
+#: :data:`COMPARISON_ROUNDS` times in turn (this machine's speed drifts from one minute to
+#: the next), and :func:`run_jobs` keeps each job's best round. Without RVO2 its records
+#: say why and carry no figures.
+COMPARISON_ROUNDS = 3
+_SWARM_COMPARISON: tuple[Job, ...] = (
+    ("swarm", "kernel", 5000),
+    ("swarm", "rvo2", 5000),
+    ("swarm", "kernel@1", 5000),
+    ("swarm", "rvo2@1", 5000),
+    ("swarm", "kernel@spin", 5000),
+)
 FULL_JOBS: tuple[Job, ...] = (
     ("allpairs", "kernel", 1000),
     ("allpairs", "numpy", 1000),
@@ -57,11 +70,7 @@ FULL_JOBS: tuple[Job, ...] = (
     ("allpairs", "numpy", 5000),
     ("swarm", "kernel", 1000),
     ("swarm", "numpy+ckdtree", 1000),
-    ("swarm", "kernel", 5000),
-    ("swarm", "rvo2", 5000),
-    ("swarm", "kernel@1", 5000),
-    ("swarm", "rvo2@1", 5000),
-    ("swarm", "kernel@spin", 5000),
+    *(_SWARM_COMPARISON * COMPARISON_ROUNDS),
     ("swarm", "kernel@passive", 5000),
     ("swarm", "numpy+ckdtree", 5000),
     ("traffic", "kernel", 1000),
@@ -147,16 +156,55 @@ def run_job(job: Job, quick: bool) -> list[Record]:
     return records
 
 
+def _rate(record: Record) -> float | None:
+    value = record.get("agent_steps_per_s")
+    if value is None:
+        value = record.get("pair_evals_per_s")
+    return None if value is None else float(value)
+
+
+def merge_rounds(records: Sequence[Record]) -> list[Record]:
+    """One record per ``(case, engine, n_agents)``: the best of a job's rounds.
+
+    A job that ran more than once (see :data:`COMPARISON_ROUNDS`) keeps the record of its
+    fastest round, in the place of its first, with ``round_rates`` (each round's rate,
+    in order) and ``round_seconds`` (each round's start, seconds into the run), so that
+    rounds of two engines run next to each other can be paired.
+    """
+    merged: dict[tuple[str, str, int], Record] = {}
+    rounds: dict[tuple[str, str, int], list[Record]] = {}
+    for record in records:
+        key = (record["case"], record["engine"], record["n_agents"])
+        rounds.setdefault(key, []).append(record)
+        best = merged.get(key)
+        rate = _rate(record)
+        if best is None or (rate is not None and (_rate(best) or 0.0) < rate):
+            merged[key] = record
+    result = []
+    for key, best in merged.items():
+        if len(rounds[key]) > 1:
+            best = dict(best)
+            best["round_rates"] = [_rate(record) for record in rounds[key]]
+            best["round_seconds"] = [record.get("started_s") for record in rounds[key]]
+        result.append(best)
+    return result
+
+
 def run_jobs(
     jobs: Sequence[Job], quick: bool, progress: Callable[[Job], None] | None = None
 ) -> list[Record]:
-    """Run every job in turn (each in its own process) and add the ratios."""
+    """Run every job in turn (each in its own process), merge repeated jobs' rounds
+    (:func:`merge_rounds`) and add the ratios."""
     records: list[Record] = []
+    start = time.perf_counter()
     for job in jobs:
         if progress is not None:
             progress(job)
-        records.extend(run_job(job, quick))
-    return add_ratios(records)
+        started = round(time.perf_counter() - start, 1)
+        for record in run_job(job, quick):
+            record["started_s"] = started
+            records.append(record)
+    return add_ratios(merge_rounds(records))
 
 
 def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> Record | None:
@@ -164,6 +212,17 @@ def _find(records: Sequence[Record], case: str, engine: str, n_agents: int) -> R
         if (record["case"], record["engine"], record["n_agents"]) == (case, engine, n_agents):
             return record
     return None
+
+
+def _paired_ratios(record: Record, other: Record) -> list[float]:
+    """Round by round, ``record``'s rate over ``other``'s (rounds run side by side)."""
+    mine = record.get("round_rates") or []
+    theirs = other.get("round_rates") or []
+    return [
+        first / second
+        for first, second in zip(mine, theirs, strict=False)
+        if first is not None and second
+    ]
 
 
 def add_ratios(records: list[Record]) -> list[Record]:
@@ -195,6 +254,9 @@ def add_ratios(records: list[Record]) -> list[Record]:
             )
             if measured is not None and measured["agent_steps_per_s"] is not None:
                 ratios["vs_rvo2_measured"] = rate / measured["agent_steps_per_s"]
+                paired = _paired_ratios(record, measured)
+                if paired:
+                    ratios["vs_rvo2_measured_round_median"] = statistics.median(paired)
             ratios["vs_rvo2_1_thread_1.7e6"] = rate / REFERENCE["rvo2_circle_1_thread"]
             if record["engine"] != "kernel-1-thread":
                 ratios["vs_rvo2_2_threads_2.9e6"] = rate / REFERENCE["rvo2_circle_2_threads_low"]
