@@ -389,14 +389,15 @@ def guided_unit_pair(
     wy = vy if moving else -qy
     dot = qx * wx + qy * wy
     cross = qx * wy - qy * wx
-    band_squared = band * band * speed_squared
-    inside = moving & (dot < 0.0) & (cross * cross < band_squared)
+    # the squared cross product at the band's edge
+    edge_squared = band * band * speed_squared
+    inside = moving & (dot < 0.0) & (cross * cross < edge_squared)
     # moving: |q'|^2 |v|^2 = dot^2 + cross^2; still: w = -q, so this is |q|^4 as well
     # (fused: from the squares, so that the square root stays off the path to xi)
-    product = dot * dot + (band_squared if inside else cross * cross) if fused else 0.0
+    squares = dot * dot + (edge_squared if inside else cross * cross)
     cross = band * math.sqrt(speed_squared) if inside else cross
     length_squared = speed_squared if moving else qx * qx + qy * qy
-    product = product if fused else dot * dot + cross * cross
+    product = squares if fused else dot * dot + cross * cross
     return projected_pair(
         dot, cross, wx, wy, length_squared, product, moving, k_rep0, gamma, gradient, fused
     )
