@@ -431,9 +431,28 @@ def test_wrap_angle_lands_in_half_open_interval_and_keeps_the_direction(angle):
 
 
 @EXAMPLES
-@given(angle=st.floats(-math.pi + 1e-9, math.pi - 1e-9))
+@given(angle=st.floats(-math.pi, math.pi, exclude_max=True))
 def test_wrap_angle_leaves_angles_inside_the_interval_unchanged(angle):
-    assert float(wrap_angle(angle)) == pytest.approx(angle, abs=1e-15)
+    # exactly: pi less an ulp stays (it used to round to -pi, flipping a half turn)
+    assert float(wrap_angle(angle)) == angle
+
+
+def test_wrap_angle_equals_the_compiled_wrap_bit_for_bit():
+    pair = pytest.importorskip("wingfield.kernels._pair")
+    numba = pytest.importorskip("numba")
+    wrap_one = numba.njit(lambda angle: pair.wrap_scalar(angle))
+    rng = np.random.default_rng(12)
+    below_pi = np.nextafter(math.pi, 0.0)
+    angles = np.concatenate(
+        [
+            rng.uniform(-30.0, 30.0, 3000),
+            rng.uniform(-1e7, 1e7, 300),
+            [below_pi, -below_pi, math.pi, -math.pi, 3.0 * math.pi, below_pi + 2 * math.pi],
+            [np.nextafter(3.0 * math.pi, 0.0), -3.0 * math.pi, 0.0, -0.0, 1e300, -1e300],
+        ]
+    )
+    compiled = np.array([wrap_one(angle) for angle in angles])
+    np.testing.assert_array_equal(wrap_angle(angles), compiled)
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from wingfield.fields import cauchy_force
@@ -295,6 +295,8 @@ def test_guidance_step_turns_gently_where_a_swinging_weak_force_points_off_cours
     st.floats(5.0, 40.0),
     st.floats(0.0, 1.0),
 )
+# an error of pi less an ulp: once wrapped to -pi by rounding (the bank flipped sign)
+@example(0.0, -3.1415926535897927, 5.0, 0.0)
 def test_without_jitter_suppression_the_bank_command_is_the_paper_law(
     course_cmd: float, course: float, speed: float, confidence: float
 ) -> None:
