@@ -13,6 +13,10 @@ gaps between the regions of one step: on the 5000-UAV circle it measured about 1
 passive waiting (``OMP_WAIT_POLICY=PASSIVE``) alone, and the same as passive waiting when
 two processes share the cores; the full spin is faster still on a machine the swarm has
 to itself (see ``docs/performance.md``).
+
+Cache: numba keys a cached function by its own file alone, and the kernels inline
+helpers from this package's other files; so importing the package clears the kernels'
+cache entries whenever any of its sources changed (:mod:`wingfield.kernels._cache`).
 """
 
 from __future__ import annotations
@@ -24,3 +28,7 @@ SPIN_COUNT = 3000
 
 if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
     os.environ["GOMP_SPINCOUNT"] = str(SPIN_COUNT)
+
+from wingfield.kernels import _cache  # noqa: E402
+
+_cache.refresh()
