@@ -226,3 +226,4 @@ def test_cli_bench_json_runs_cases_in_subprocesses(capsys: pytest.CaptureFixture
     for item in records:
         _check(item, "latency")
         assert item["peak_rss_mb"] > 0 and item["quick"] is True
+        assert item["load_average"] >= 0.0 and item["started_s"] >= 0.0

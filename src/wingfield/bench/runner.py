@@ -168,8 +168,9 @@ def merge_rounds(records: Sequence[Record]) -> list[Record]:
 
     A job that ran more than once (see :data:`COMPARISON_ROUNDS`) keeps the record of its
     fastest round, in the place of its first, with ``round_rates`` (each round's rate,
-    in order) and ``round_seconds`` (each round's start, seconds into the run), so that
-    rounds of two engines run next to each other can be paired.
+    in order), ``round_seconds`` (each round's start, seconds into the run) and
+    ``round_load_averages``, so that rounds of two engines run next to each other can be
+    paired.
     """
     merged: dict[tuple[str, str, int], Record] = {}
     rounds: dict[tuple[str, str, int], list[Record]] = {}
@@ -186,6 +187,7 @@ def merge_rounds(records: Sequence[Record]) -> list[Record]:
             best = dict(best)
             best["round_rates"] = [_rate(record) for record in rounds[key]]
             best["round_seconds"] = [record.get("started_s") for record in rounds[key]]
+            best["round_load_averages"] = [record.get("load_average") for record in rounds[key]]
         result.append(best)
     return result
 
@@ -201,8 +203,12 @@ def run_jobs(
         if progress is not None:
             progress(job)
         started = round(time.perf_counter() - start, 1)
+        # the machine's load when the job began (1-minute average): a busy host explains
+        # a slow row
+        load = round(os.getloadavg()[0], 2)
         for record in run_job(job, quick):
             record["started_s"] = started
+            record["load_average"] = load
             records.append(record)
     return add_ratios(merge_rounds(records))
 
