@@ -678,6 +678,55 @@ def test_each_pair_once_gives_the_same_steps_as_each_agent_its_own_pairs() -> No
     assert np.any(once_commands != 0.0)
 
 
+def _swarm_state(swarm: object) -> list[object]:
+    names = ("position", "course", "bank", "roll_rate", "velocity", "memory", "active")
+    names += ("reached", "time_to_goal", "last_command", "steps_done", "range_builds")
+    return [getattr(swarm, name) for name in names]
+
+
+@pytest.mark.parametrize(
+    ("n_agents", "tolerance"),
+    [(stepper.RANGES_FROM + 30, 1e-3), (60, 1e-3), (40, None)],
+    ids=["ranges", "grid", "exact"],
+)
+def test_advance_flies_the_same_steps_as_step_to_the_last_bit(
+    n_agents: int, tolerance: float | None
+) -> None:
+    scenario = _large_swarm(8, n_agents)
+    stepped = stepper.CompiledSwarm(scenario, cutoff_tolerance=tolerance)
+    advanced = stepper.CompiledSwarm(scenario, cutoff_tolerance=tolerance)
+    # a few metres of skin: the ranges are rebuilt inside the compiled steps
+    stepped.range_skin = advanced.range_skin = 5.0
+    for _ in range(45):
+        stepped.step()
+    advanced.step()
+    advanced.advance(0)
+    advanced.advance(44)
+    assert stepped.use_ranges is (n_agents >= stepper.RANGES_FROM)
+    assert 0 < int(advanced.reached.sum()) < n_agents
+    if advanced.use_ranges:
+        assert advanced.range_builds > 5
+    for expected, actual in zip(_swarm_state(stepped), _swarm_state(advanced), strict=True):
+        np.testing.assert_array_equal(actual, expected)
+    with pytest.raises(ValueError, match="steps must be at least 0, got -1"):
+        advanced.advance(-1)
+
+
+def test_advance_counts_violations_as_step_does() -> None:
+    scenario = _crowd(9, 8, 2, GuidanceParams(method="none"))
+    stepped = stepper.CompiledSwarm(scenario, count_violations=True)
+    advanced = stepper.CompiledSwarm(scenario, count_violations=True)
+    for _ in range(300):
+        stepped.step()
+    advanced.advance(300)
+    stepped.finish()
+    advanced.finish()
+    assert stepped.violations > 0
+    assert advanced.violated_pairs == stepped.violated_pairs
+    assert advanced.min_separation_ratio == stepped.min_separation_ratio
+    np.testing.assert_array_equal(advanced.position, stepped.position)
+
+
 def test_large_swarms_give_the_same_results_on_one_thread_and_two() -> None:
     import numba
 
@@ -738,7 +787,7 @@ for _ in range(300):
     swarm.step()
     digest.update(swarm.position.tobytes())
     digest.update(swarm.last_command.tobytes())
-hits = sum(stepper._swarm_step_parallel.stats.cache_hits.values())
+hits = sum(stepper._fly_steps.stats.cache_hits.values())
 print(digest.hexdigest(), hits)
 """
 

@@ -289,6 +289,11 @@ class NumpyTreeSwarm:
         )
         self.active = keep & ~arrived
 
+    def advance(self, steps: int) -> None:
+        """``steps`` steps, one after the other."""
+        for _ in range(steps):
+            self.step()
+
 
 def _cutoff() -> float:
     from wingfield.kernels.cutoff import cutoff_radius
@@ -305,15 +310,14 @@ SWARM_FLIGHTS = 3
 
 
 def _flight_seconds(make: Callable[[], Any], steps: int, flights: int) -> list[float]:
-    """Seconds of ``steps`` steps of each of ``flights`` fresh swarms from ``make``, each
-    timed after its first step (allocations, the thread pool)."""
+    """Seconds of ``steps`` steps (one ``advance``) of each of ``flights`` fresh swarms from
+    ``make``, each timed after its first step (allocations, the thread pool)."""
     seconds = []
     for _ in range(flights):
         flown = make()
         flown.step()
         start = time.perf_counter()
-        for _ in range(steps):
-            flown.step()
+        flown.advance(steps)
         seconds.append(time.perf_counter() - start)
     return seconds
 

@@ -745,6 +745,131 @@ _NO_ROWS = np.zeros(1, dtype=np.int64)
 _NO_GRID: CellGrid = (_NO_CELLS, np.zeros(0, dtype=np.int64), 0.0, 0.0, 1.0, 1, 1)
 
 
+@njit(cache=True)
+def _fly_steps(
+    steps: int,
+    first_step: int,
+    dt: float,
+    use_grid: bool,
+    use_ranges: bool,
+    built: bool,
+    order: IntArray,
+    ranges: IntArray,
+    row_start: IntArray,
+    range_reference: FloatArray,
+    range_skin: float,
+    range_radius: float,
+    cell_size: float,
+    position: FloatArray,
+    course: FloatArray,
+    bank: FloatArray,
+    roll_rate: FloatArray,
+    velocity: FloatArray,
+    airspeed: FloatArray,
+    goal: FloatArray,
+    goal_radius: FloatArray,
+    active: BoolArray,
+    reached: BoolArray,
+    time_to_goal: FloatArray,
+    params: FloatArray,
+    agent_radius: FloatArray,
+    agent_cutoff_squared: FloatArray,
+    obstacle_start: FloatArray,
+    obstacle_velocity: FloatArray,
+    obstacle_radius: FloatArray,
+    obstacle_cutoff_squared: FloatArray,
+    uniform: bool,
+    bodies: FloatArray,
+    pair_sums: FloatArray,
+    transition: FloatArray,
+    substeps: int,
+    substep: float,
+    polynomial: bool,
+    gravity: float,
+    command: FloatArray,
+    memory: FloatArray,
+    arrived: BoolArray,
+    entry: FloatArray,
+    check: bool,
+    previous_position: FloatArray,
+    previous_active: BoolArray,
+    previous_obstacles: FloatArray,
+    current_position: FloatArray,
+    check_cell_start: IntArray,
+    check_order: IntArray,
+    check_origin_x: float,
+    check_origin_y: float,
+    check_cell_size: float,
+    check_columns: int,
+    check_rows: int,
+    partners: IntArray,
+    partner_count: IntArray,
+    closest_ratio: FloatArray,
+) -> tuple[IntArray, IntArray, IntArray, int]:
+    """``steps`` whole steps from step ``first_step``: the bodies' order, then the step
+    kernel, then the arrivals (the agents that reached their goal stop flying).
+
+    With ``use_ranges``, the neighbour ranges ``(order, ranges, row_start)`` (radius
+    ``range_radius``: the cutoff plus the skin) are rebuilt before a step when they were
+    not ``built`` yet or some flying agent has moved half of ``range_skin`` from
+    ``range_reference``, which is then reset; otherwise the cell grid of side
+    ``cell_size`` is built every step. ``check`` (the separation over the step before
+    ``first_step``) requires ``steps == 1``. Returns the ranges and how many builds there
+    were.
+    """
+    count = position.shape[0]
+    builds = 0
+    no_cells = np.zeros(2, dtype=np.int64)
+    # (numba cannot type a conditional expression among a call's arguments)
+    search_grid = use_grid and not use_ranges
+    pairs_once = use_ranges and uniform
+    for offset in range(steps):
+        step = first_step + offset
+        obstacles = obstacle_start + obstacle_velocity * (step * dt)
+        if use_ranges:
+            stale = not built or (
+                4.0 * _largest_displacement_squared(position, range_reference, active)
+                > range_skin * range_skin
+            )
+            if stale:
+                order, ranges, row_start = build_neighbour_ranges(
+                    np.ascontiguousarray(position[:, 0]),
+                    np.ascontiguousarray(position[:, 1]),
+                    active,
+                    range_radius,
+                )
+                range_reference[:] = position
+                built = True
+                builds += 1
+            cell_start = no_cells
+            step_order = order
+            origin_x, origin_y, size, columns, rows = 0.0, 0.0, 1.0, 1, 1
+        else:
+            cell_start, step_order, origin_x, origin_y, size, columns, rows = build_cell_grid(
+                np.ascontiguousarray(position[:, 0]),
+                np.ascontiguousarray(position[:, 1]),
+                active,
+                cell_size,
+            )
+        _swarm_step_parallel(
+            position, course, bank, roll_rate, velocity, airspeed, goal, goal_radius, active,
+            params, agent_radius, agent_cutoff_squared, obstacles, obstacle_velocity,
+            obstacle_radius, obstacle_cutoff_squared, search_grid, cell_start,
+            step_order, origin_x, origin_y, size, columns, rows, use_ranges, ranges,
+            pairs_once, row_start, bodies, pair_sums, transition, substeps,
+            substep, polynomial, gravity, command, memory, arrived, entry, check,
+            previous_position, previous_active, previous_obstacles, current_position,
+            check_cell_start, check_order, check_origin_x, check_origin_y, check_cell_size,
+            check_columns, check_rows, partners, partner_count, closest_ratio,
+        )  # fmt: skip
+        for agent in range(count):
+            if arrived[agent] and active[agent]:
+                time_to_goal[agent] = step * dt + entry[agent] * dt
+                reached[agent] = True
+                active[agent] = False
+    return order, ranges, row_start, builds
+
+
 @njit(cache=True, parallel=True)
 def _separation_only(
     previous_position: FloatArray,
@@ -938,30 +1063,6 @@ class CompiledSwarm:
             self.violation_reach,
         )
 
-    def _neighbour_ranges(self) -> NeighbourRanges:
-        """The bodies' order and each agent's candidate ranges for this step.
-
-        The ranges of :func:`build_neighbour_ranges` (radius: the widest cutoff plus the
-        skin), rebuilt when an agent has moved half the skin since the last build: until
-        then every body within the cutoff is still in its agent's ranges.
-        """
-        stale = self._ranges is None or (
-            4.0 * _largest_displacement_squared(self.position, self._range_reference, self.active)
-            > self.range_skin**2
-        )
-        if stale:
-            radius = math.sqrt(float(np.max(self.agent_cutoff_squared))) + self.range_skin
-            self._ranges = build_neighbour_ranges(
-                np.ascontiguousarray(self.position[:, 0]),
-                np.ascontiguousarray(self.position[:, 1]),
-                self.active,
-                max(radius, self.violation_reach),
-            )
-            self._range_reference = self.position.copy()
-            self.range_builds += 1
-        assert self._ranges is not None
-        return self._ranges
-
     def _collect(self, previous_active: BoolArray) -> None:
         counts = self._partner_count
         for agent in np.flatnonzero(counts):
@@ -978,21 +1079,27 @@ class CompiledSwarm:
 
     def step(self) -> None:
         """Advance every flying agent by one ``dt``."""
+        self._fly(1)
+
+    def advance(self, steps: int) -> None:
+        """Advance every flying agent by ``steps`` steps of ``dt``, as many calls of
+        :meth:`step` would, to the last bit.
+
+        The steps run in one compiled call (one per step with ``count_violations``, which
+        collects the pairs in Python): no interpreter between steps, so the threads go
+        from one step's parallel loops to the next without going to sleep. Agents that
+        arrive stay frozen for the remaining steps.
+        """
+        if steps < 0:
+            raise ValueError(f"steps must be at least 0, got {steps}")
+        if self.count_violations:
+            for _ in range(steps):
+                self._fly(1)
+        elif steps > 0:
+            self._fly(steps)
+
+    def _fly(self, steps: int) -> None:
         step = self.steps_done
-        obstacles = np.ascontiguousarray(self.obstacle_position(step))
-        if self.use_ranges:
-            grid = _NO_GRID
-            order, ranges, row_start = self._neighbour_ranges()
-            cell_start, _, origin_x, origin_y, cell_size, columns, rows = grid
-        else:
-            grid = build_cell_grid(
-                np.ascontiguousarray(self.position[:, 0]),
-                np.ascontiguousarray(self.position[:, 1]),
-                self.active,
-                self.cell_size,
-            )
-            cell_start, order, origin_x, origin_y, cell_size, columns, rows = grid
-            ranges, row_start = _NO_RANGES, _NO_ROWS
         check = self.count_violations and self._previous is not None
         if check:
             assert self._previous is not None and self._previous_active is not None
@@ -1001,17 +1108,35 @@ class CompiledSwarm:
             previous_obstacles = np.ascontiguousarray(self.obstacle_position(step - 1))
         else:
             previous, previous_active = self.position, self.active
-            check_grid = grid
-            previous_obstacles = obstacles
+            check_grid = _NO_GRID
+            previous_obstacles = self.obstacle_start
         # the positions and flags after this step, kept for the next step's check
         current = self.position.copy() if self.count_violations else self.position
         current_active = self.active.copy() if self.count_violations else self.active
+        order, ranges, row_start = self._ranges or (_NO_CELLS[:0], _NO_RANGES, _NO_ROWS)
+        range_radius = max(
+            math.sqrt(float(np.max(self.agent_cutoff_squared))) + self.range_skin,
+            self.violation_reach,
+        )
         threads = numba.get_num_threads()
         if self.n_agents < PARALLEL_FROM:
             # waking the threads would cost more than they save
             numba.set_num_threads(1)
         try:
-            _swarm_step_parallel(
+            *built, builds = _fly_steps(
+                steps,
+                step,
+                self.dt,
+                self.use_grid,
+                self.use_ranges,
+                self._ranges is not None,
+                order,
+                ranges,
+                row_start,
+                self._range_reference,
+                self.range_skin,
+                range_radius,
+                self.cell_size,
                 self.position,
                 self.course,
                 self.bank,
@@ -1021,25 +1146,16 @@ class CompiledSwarm:
                 self.goal,
                 self.goal_radius,
                 self.active,
+                self.reached,
+                self.time_to_goal,
                 self.params,
                 self.agent_radius,
                 self.agent_cutoff_squared,
-                obstacles,
+                self.obstacle_start,
                 self.obstacle_velocity,
                 self.obstacle_radius,
                 self.obstacle_cutoff_squared,
-                self.use_grid and not self.use_ranges,
-                cell_start,
-                order,
-                origin_x,
-                origin_y,
-                cell_size,
-                columns,
-                rows,
-                self.use_ranges,
-                ranges,
-                self.use_ranges and self.uniform,
-                row_start,
+                self.uniform,
                 self._bodies_buffer,
                 self._pair_sums,
                 self.transition,
@@ -1063,18 +1179,17 @@ class CompiledSwarm:
             )
         finally:
             numba.set_num_threads(threads)
+        if self.use_ranges:
+            self._ranges = (built[0], built[1], built[2])
+            self.range_builds += builds
         if check:
             self._collect(previous_active)
         if self.count_violations:
             self._previous = current
             self._previous_active = current_active
             self._pending = True
-        arrived = self._arrived & self.active
-        self.time_to_goal[arrived] = step * self.dt + self._entry[arrived] * self.dt
-        self.reached |= arrived
-        self.active &= ~arrived
         self.last_command = self._command.copy()
-        self.steps_done = step + 1
+        self.steps_done = step + steps
 
     def finish(self) -> None:
         """Check the separation over the last step flown (``step`` checks the one before)."""
