@@ -776,41 +776,21 @@ def test_kernels_spin_briefly_unless_the_environment_chooses(
     assert completed.stdout.split() == [str(value) for value in policy]
 
 
-_FLIGHT_HASH = """
-import hashlib, math
-import numpy as np
-from wingfield.bench.cases import TOLERANCE, traffic_scenario
-from wingfield.kernels import stepper
-swarm = stepper.CompiledSwarm(traffic_scenario(1000, 7), cutoff_tolerance=TOLERANCE)
-digest = hashlib.sha256()
-for _ in range(300):
-    swarm.step()
-    digest.update(swarm.position.tobytes())
-    digest.update(swarm.last_command.tobytes())
-hits = sum(stepper._fly_steps.stats.cache_hits.values())
-print(digest.hexdigest(), hits)
-"""
-
-
 def test_a_fresh_compilation_and_the_cached_step_fly_the_same_flight(tmp_path: Path) -> None:
     # numba re-optimises parallel code it loads from its cache; the step must not let that
     # change a rounding (with fused multiply-adds it did, and a crowd flew another flight)
     import os
-    import subprocess
-    import sys
 
-    environment = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    flights = []
-    for _ in range(2):
-        completed = subprocess.run(
-            [sys.executable, "-c", _FLIGHT_HASH],
-            capture_output=True,
-            text=True,
-            env=environment,
-            check=True,
-        )
-        digest, hits = completed.stdout.split()
-        flights.append((digest, int(hits)))
-    (fresh, fresh_hits), (cached, cached_hits) = flights
+    from kernel_warmup import fly, warmed_flight
+
+    warmed = warmed_flight()
+    if warmed is not None and warmed[1] == 0:
+        # the parallel run's warm-up compiled the step into the empty cache: fly it from there
+        fresh, fresh_hits = warmed
+        cached, cached_hits = fly(dict(os.environ))
+    else:
+        environment = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+        fresh, fresh_hits = fly(environment)
+        cached, cached_hits = fly(environment)
     assert fresh_hits == 0 and cached_hits >= 1  # compiled, then loaded
     assert fresh == cached
