@@ -712,6 +712,19 @@ def test_advance_flies_the_same_steps_as_step_to_the_last_bit(
         advanced.advance(-1)
 
 
+def test_advance_past_every_arrival_leaves_the_swarm_frozen() -> None:
+    scenario = _large_swarm(9, 12)
+    swarm = stepper.CompiledSwarm(scenario, cutoff_tolerance=1e-3)
+    swarm.advance(8000)
+    assert swarm.reached.all() and not swarm.active.any()
+    frozen = [np.copy(value) for value in _swarm_state(swarm)[:-2]]
+    swarm.advance(50)
+    assert swarm.steps_done == 8050
+    for before, after in zip(frozen, _swarm_state(swarm)[:-2], strict=True):
+        np.testing.assert_array_equal(after, before)
+    assert np.all(np.isfinite(swarm.time_to_goal))
+
+
 def test_advance_counts_violations_as_step_does() -> None:
     scenario = _crowd(9, 8, 2, GuidanceParams(method="none"))
     stepped = stepper.CompiledSwarm(scenario, count_violations=True)
