@@ -746,6 +746,15 @@ _NO_GRID: CellGrid = (_NO_CELLS, np.zeros(0, dtype=np.int64), 0.0, 0.0, 1.0, 1, 
 
 
 @njit(cache=True)
+def _obstacle_positions(
+    start: FloatArray, velocity: FloatArray, step: int, dt: float
+) -> FloatArray:
+    """The obstacles' positions ``(M, 2)`` [m] at the start of ``step``: straight lines
+    from ``start`` at ``velocity``."""
+    return start + velocity * (step * dt)
+
+
+@njit(cache=True)
 def _fly_steps(
     steps: int,
     first_step: int,
@@ -825,7 +834,7 @@ def _fly_steps(
     pairs_once = use_ranges and uniform
     for offset in range(steps):
         step = first_step + offset
-        obstacles = obstacle_start + obstacle_velocity * (step * dt)
+        obstacles = _obstacle_positions(obstacle_start, obstacle_velocity, step, dt)
         if use_ranges:
             stale = not built or (
                 4.0 * _largest_displacement_squared(position, range_reference, active)
@@ -1037,6 +1046,8 @@ class CompiledSwarm:
             self.airspeed[:, None] * np.stack((np.cos(self.course), np.sin(self.course)), axis=-1)
         )
         self.agent_cutoff_squared = self.agent_cutoff**2
+        #: The widest cutoff [m]: the neighbour ranges reach it plus the skin.
+        self._widest_cutoff = math.sqrt(float(np.max(self.agent_cutoff_squared)))
         self.obstacle_cutoff_squared = self.obstacle_cutoff**2
         self._previous: FloatArray | None = None
         self._previous_active: BoolArray | None = None
@@ -1052,7 +1063,9 @@ class CompiledSwarm:
 
     def obstacle_position(self, step: int) -> FloatArray:
         """Obstacle positions at the start of ``step`` ``(M, 2)`` [m]."""
-        result: FloatArray = self.obstacle_start + self.obstacle_velocity * (step * self.dt)
+        result: FloatArray = _obstacle_positions(
+            self.obstacle_start, self.obstacle_velocity, step, self.dt
+        )
         return result
 
     def _check_grid(self, position: FloatArray, active: BoolArray) -> CellGrid:
@@ -1114,10 +1127,7 @@ class CompiledSwarm:
         current = self.position.copy() if self.count_violations else self.position
         current_active = self.active.copy() if self.count_violations else self.active
         order, ranges, row_start = self._ranges or (_NO_CELLS[:0], _NO_RANGES, _NO_ROWS)
-        range_radius = max(
-            math.sqrt(float(np.max(self.agent_cutoff_squared))) + self.range_skin,
-            self.violation_reach,
-        )
+        range_radius = max(self._widest_cutoff + self.range_skin, self.violation_reach)
         threads = numba.get_num_threads()
         if self.n_agents < PARALLEL_FROM:
             # waking the threads would cost more than they save
