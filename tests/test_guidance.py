@@ -490,21 +490,15 @@ def test_the_tie_break_is_chiral_so_mirroring_an_exact_head_on_does_not_mirror()
 def test_repulsion_of_large_bodies_is_scaled_by_the_reference_radius() -> None:
     rel_pos, rel_vel = np.array([[-150.0, 20.0]]), np.array([[15.0, 0.0]])
     raw = cauchy_force(rel_pos, rel_vel, 60.0)[0]
-    scaled = repulsive_force(
-        rel_pos, rel_vel, [60.0], [True], replace(DEFAULT, head_on_tie_break=False)
-    )
+    # the scaling alone: without the near boost, whose reach covers this distance
+    plain = replace(DEFAULT, head_on_tie_break=False, near_boost=0.0)
+    scaled = repulsive_force(rel_pos, rel_vel, [60.0], [True], plain)
     unscaled = repulsive_force(
-        rel_pos,
-        rel_vel,
-        [60.0],
-        [True],
-        replace(DEFAULT, head_on_tie_break=False, reference_radius=0.0),
+        rel_pos, rel_vel, [60.0], [True], replace(plain, reference_radius=0.0)
     )
     np.testing.assert_allclose(scaled, 2.0 * raw)
     np.testing.assert_allclose(unscaled, raw)
-    small = repulsive_force(
-        rel_pos, rel_vel, [20.0], [True], replace(DEFAULT, head_on_tie_break=False)
-    )
+    small = repulsive_force(rel_pos, rel_vel, [20.0], [True], plain)
     np.testing.assert_allclose(small, cauchy_force(rel_pos, rel_vel, 20.0)[0])
 
 

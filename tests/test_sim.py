@@ -15,12 +15,12 @@ from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 # Tolerances: 0.02 on the ratio and 0.5 s on arrival times.
 GOLDEN = [
     ("buildings-and-intruder", 3.831, [75.45]),
-    ("dense-traffic", 2.276, [119.8, 112.6, 100.75]),
+    ("dense-traffic", 2.486, [120.4, 112.8, 100.75]),
     ("four-uav-crossing", 3.671, [75.45, 75.45, 75.45, 75.45]),
-    ("head-on", 2.750, [66.85]),
-    ("head-on-intruder", 1.866, [67.8]),
-    ("head-on-uavs", 2.662, [65.75, 65.75]),
-    ("narrow-gap", 2.193, [64.6]),
+    ("head-on", 2.813, [67.05]),
+    ("head-on-intruder", 2.042, [69.85]),
+    ("head-on-uavs", 2.754, [65.9, 65.9]),
+    ("narrow-gap", 2.240, [64.6]),
 ]
 PAPER_SCENARIOS = ("head-on", "narrow-gap", "four-uav-crossing", "buildings-and-intruder")
 

@@ -275,7 +275,7 @@ class GuidanceParams:
     bank_dead_zone: float = math.radians(2.0)
     command_filter_time: float = 0.0
     near_boost: float = 4.0
-    near_reach: float = 2.0
+    near_reach: float = 3.0
 
     def __post_init__(self) -> None:
         require_choice("method", self.method, METHODS)
