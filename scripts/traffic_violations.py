@@ -65,14 +65,8 @@ def main(arguments: list[str]) -> None:
     positions, courses = [swarm.position.copy()], [swarm.course.copy()]
     actives = [swarm.active.copy()]
     commands = []
-    # each UAV's closest approach to a higher-numbered UAV over b, from the separation
-    # check (which covers the step before the one just flown)
-    closest = np.full(n_agents, np.inf)
     while swarm.steps_done < limit and swarm.active.any():
-        checked = actives[-2] if len(actives) > 1 else None
         swarm.step()
-        if checked is not None:
-            closest = np.where(checked, np.minimum(closest, swarm._closest_ratio), closest)
         positions.append(swarm.position.copy())
         courses.append(swarm.course.copy())
         actives.append(swarm.active.copy())
@@ -87,8 +81,8 @@ def main(arguments: list[str]) -> None:
         f"closest {swarm.min_separation_ratio:.3f} b, "
         f"time to goal mean {float(np.nanmean(swarm.time_to_goal)):.1f} s, "
         f"median {float(np.nanmedian(swarm.time_to_goal)):.1f} s; near misses (UAVs that "
-        f"came within 1.2 b / 1.5 b of a higher-numbered UAV) {int(np.sum(closest < 1.2))} / "
-        f"{int(np.sum(closest < 1.5))}"
+        f"came within 1.2 b / 1.5 b of a higher-numbered UAV) "
+        f"{int(np.sum(swarm.closest_ratio < 1.2))} / {int(np.sum(swarm.closest_ratio < 1.5))}"
     )
     print(
         "   i    j   t[s]  min/b  dpsi[deg]   xi  vrel[m/s] | per UAV: err[deg] "

@@ -452,6 +452,16 @@ def test_compiled_swarm_counts_violations_like_the_metrics() -> None:
     assert expected.violations > 0
     assert swarm.violations == expected.violations
     assert swarm.min_separation_ratio == pytest.approx(expected.min_separation_ratio, rel=1e-9)
+    # each agent's closest approach: to every later agent and every obstacle
+    order = {agent.id: index for index, agent in enumerate(scenario.agents)}
+    closest = np.full(len(order), np.inf)
+    for pair in expected.pairs:
+        first = order[pair.first]
+        if order.get(pair.second, len(order)) > first:
+            ratio = pair.min_distance / pair.protected_radius
+            closest[first] = min(closest[first], ratio)
+    np.testing.assert_allclose(swarm.closest_ratio, closest, rtol=1e-9)
+    assert np.min(swarm.closest_ratio) == swarm.min_separation_ratio
 
 
 def test_fly_encounters_equals_simulate_for_each_encounter() -> None:

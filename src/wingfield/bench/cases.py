@@ -444,6 +444,10 @@ def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[
             min_separation_ratio=(
                 flown.min_separation_ratio if math.isfinite(flown.min_separation_ratio) else None
             ),
+            # a smoother measure of safety than the few violating pairs: the UAVs that
+            # came within 1.2 b and 1.5 b of a higher-numbered one (each pair counted once)
+            near_misses_1_2b=int(np.sum(flown.closest_ratio < 1.2)),
+            near_misses_1_5b=int(np.sum(flown.closest_ratio < 1.5)),
         )
     ]
 

@@ -949,7 +949,9 @@ class CompiledSwarm:
         beyond their distance (see :mod:`wingfield.kernels.cutoff`); ``None``: every
         body counts (the exact law).
     count_violations : bool
-        Track the pairs that come closer than their protected radius.
+        Track the pairs that come closer than their protected radius
+        (``violated_pairs``), the closest approach of all (``min_separation_ratio``) and
+        each agent's (``closest_ratio``).
     """
 
     def __init__(
@@ -1032,6 +1034,10 @@ class CompiledSwarm:
         self.count_violations = count_violations
         self.violated_pairs: set[tuple[int, int]] = set()
         self.min_separation_ratio = math.inf
+        #: With ``count_violations``: each agent's closest approach so far to any
+        #: higher-numbered agent or any obstacle, over the pair's protected radius (inf
+        #: where none has been checked); its minimum is ``min_separation_ratio``.
+        self.closest_ratio = np.full(n_agents, np.inf)
         self.steps_done = 0
         self._arrived = np.zeros(n_agents, dtype=bool)
         self._entry = np.zeros(n_agents)
@@ -1086,9 +1092,12 @@ class CompiledSwarm:
                 )
             for other in self._partners[agent, : counts[agent]]:
                 self.violated_pairs.add((int(agent), int(other)))
-        ratios = self._closest_ratio[previous_active]
-        if ratios.size:
-            self.min_separation_ratio = min(self.min_separation_ratio, float(ratios.min()))
+        checked = np.where(previous_active, self._closest_ratio, np.inf)
+        np.minimum(self.closest_ratio, checked, out=self.closest_ratio)
+        if previous_active.any():
+            self.min_separation_ratio = min(
+                self.min_separation_ratio, float(checked[previous_active].min())
+            )
 
     def step(self) -> None:
         """Advance every flying agent by one ``dt``."""
