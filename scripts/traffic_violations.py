@@ -14,7 +14,9 @@ and for each of the two UAVs the heading error of its net force (attraction plus
 repulsion of every body within 20 b), the bank that error gives by the heading law alone
 (saturated, before the stages of jitter suppression), the bank the swarm commanded at that
 step, and the part of its repulsion along its own velocity (negative: pointing behind
-it). A summary line follows, with the mean and median time to goal.
+it). A summary line follows, with the mean and median time to goal and the near misses
+(``CompiledSwarm.closest_ratio``: the UAVs that came within 1.2 b and 1.5 b of a
+higher-numbered UAV).
 """
 
 from __future__ import annotations

@@ -103,6 +103,7 @@ def test_traffic_case_flies_until_every_uav_arrives() -> None:
     assert isinstance(record["all_reached"], bool)
     assert isinstance(record["violations"], int)
     assert record["arrived"] <= 12
+    assert 0 <= record["near_misses_1_2b"] <= record["near_misses_1_5b"] <= 12
 
 
 @pytest.mark.parametrize("engine", ["kernel", "numpy"])

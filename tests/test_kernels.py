@@ -390,7 +390,7 @@ def _assert_every_step_equal(scenario: Scenario, tolerance: float | None = None)
             GuidanceParams(form="paper", attraction="linear", head_on_tie_break=False),
             None,
         ),
-        (5, 6, 2, GuidanceParams(near_boost=8.0, near_reach=3.0), 1e-3),
+        (5, 6, 2, GuidanceParams(near_boost=8.0, near_reach=4.0), 1e-3),
     ],
 )
 def test_every_compiled_step_equals_the_numpy_step_in_dense_crowds(
@@ -462,6 +462,31 @@ def test_compiled_swarm_counts_violations_like_the_metrics() -> None:
             closest[first] = min(closest[first], ratio)
     np.testing.assert_allclose(swarm.closest_ratio, closest, rtol=1e-9)
     assert np.min(swarm.closest_ratio) == swarm.min_separation_ratio
+
+
+def test_closest_ratio_is_exact_out_to_one_and_a_half_protected_radii() -> None:
+    # three UAVs in line abreast, flying straight east: 32 m and 42 m apart (1.07 b and
+    # 1.4 b); the second pair lies two cells of the violation search apart
+    params = GuidanceParams(method="none")
+    agents = tuple(
+        AgentSpec(
+            id=f"a{index}",
+            start=(0.0, north),
+            goal=(3000.0, north),
+            airspeed=15.0,
+            protected_radius=30.0,
+            guidance=params,
+        )
+        for index, north in enumerate((0.0, 32.0, 74.0))
+    )
+    scenario = Scenario(name="abreast", duration=20.0, dt=0.1, agents=agents, obstacles=())
+    swarm = stepper.CompiledSwarm(scenario, count_violations=True)
+    swarm.advance(50)
+    swarm.finish()
+    np.testing.assert_allclose(swarm.closest_ratio[:2], [32.0 / 30.0, 42.0 / 30.0], rtol=1e-9)
+    assert swarm.closest_ratio[2] == np.inf  # no higher-numbered body
+    assert swarm.violations == 0
+    assert stepper.CLOSEST_EXACT > 42.0 / 30.0
 
 
 def test_fly_encounters_equals_simulate_for_each_encounter() -> None:

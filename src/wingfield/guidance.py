@@ -82,8 +82,9 @@ moves the taper's zero by ``h`` at most. Why a shift and not a hold: with the pl
 a UAV catching up with another on a converging course (its force 150-178 degrees off its
 course, from the body ahead) is left 1-12 degrees of bank and flies nearly straight into
 it. Holding the last turn direction at full bank wherever ``|e| > pi - w`` halves the
-violations in random traffic but raises the bank reversals in dense traffic from 5.8 to
-9.4 per minute (a force swinging across the tail flips the held full bank); holding it
+violations in random traffic but (measured with the law before the hysteresis) raises the
+bank reversals in dense traffic from 5.8 to 9.4 per minute (a force swinging across the
+tail flips the held full bank); holding it
 over a band of ``pi / 2`` makes UAVs loop (eight times the violations, flights 21 %
 longer). The shift keeps the taper's continuity and gives back part of the follower's
 bank, not all of it (what is left in random traffic is measured in the performance

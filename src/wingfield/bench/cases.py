@@ -445,7 +445,7 @@ def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[
                 flown.min_separation_ratio if math.isfinite(flown.min_separation_ratio) else None
             ),
             # a smoother measure of safety than the few violating pairs: the UAVs that
-            # came within 1.2 b and 1.5 b of a higher-numbered one (each pair counted once)
+            # came within 1.2 b and 1.5 b of a higher-numbered one (at most the close pairs)
             near_misses_1_2b=int(np.sum(flown.closest_ratio < 1.2)),
             near_misses_1_5b=int(np.sum(flown.closest_ratio < 1.5)),
         )

@@ -172,6 +172,8 @@ _LANES = 4
 
 #: Partners recorded per agent per step by the separation check (more are counted).
 _PARTNERS = 8
+#: ``CompiledSwarm.closest_ratio`` is exact below this many protected radii.
+CLOSEST_EXACT = 1.5
 
 
 @njit(cache=True, inline="always")
@@ -1008,8 +1010,13 @@ class CompiledSwarm:
         if cutoff_tolerance is not None and n_agents > 1:
             # an agent's own law decides the cutoff of the bodies it sees; take the widest
             self.agent_cutoff = np.full(n_agents, float(np.max(self.agent_cutoff)))
-        reach = float(np.max(self.agent_radius)) + 2.0 * float(np.max(self.airspeed)) * dt
+        largest_radius = float(np.max(self.agent_radius))
+        travel = 2.0 * float(np.max(self.airspeed)) * dt
+        reach = largest_radius + travel
         self.violation_reach = reach
+        #: The separation check's cells: wide enough that every approach closer than
+        #: ``CLOSEST_EXACT`` protected radii is found (``closest_ratio``) [m].
+        self._check_cell = CLOSEST_EXACT * largest_radius + travel
         self.cell_size = max(reach, float(np.max(self.agent_cutoff)) if self.use_grid else 0.0)
         #: With a cutoff and at least ``RANGES_FROM`` agents, each agent's candidates
         #: come from neighbour ranges built with the cutoff plus this skin [m], rebuilt
@@ -1035,8 +1042,9 @@ class CompiledSwarm:
         self.violated_pairs: set[tuple[int, int]] = set()
         self.min_separation_ratio = math.inf
         #: With ``count_violations``: each agent's closest approach so far to any
-        #: higher-numbered agent or any obstacle, over the pair's protected radius (inf
-        #: where none has been checked); its minimum is ``min_separation_ratio``.
+        #: higher-numbered agent or any obstacle, over the pair's protected radius;
+        #: exact below ``CLOSEST_EXACT``, an upper bound above (inf: no body was near
+        #: enough to be checked); its minimum is ``min_separation_ratio``.
         self.closest_ratio = np.full(n_agents, np.inf)
         self.steps_done = 0
         self._arrived = np.zeros(n_agents, dtype=bool)
@@ -1079,7 +1087,7 @@ class CompiledSwarm:
             np.ascontiguousarray(position[:, 0]),
             np.ascontiguousarray(position[:, 1]),
             active,
-            self.violation_reach,
+            self._check_cell,
         )
 
     def _collect(self, previous_active: BoolArray) -> None:
