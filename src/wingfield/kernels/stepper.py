@@ -1040,7 +1040,6 @@ class CompiledSwarm:
         self._range_reference = self.position.copy()
         self.count_violations = count_violations
         self.violated_pairs: set[tuple[int, int]] = set()
-        self.min_separation_ratio = math.inf
         #: With ``count_violations``: each agent's closest approach so far to any
         #: higher-numbered agent or any obstacle, over the pair's protected radius;
         #: exact below ``CLOSEST_EXACT``, an upper bound above (inf: no body was near
@@ -1102,10 +1101,6 @@ class CompiledSwarm:
                 self.violated_pairs.add((int(agent), int(other)))
         checked = np.where(previous_active, self._closest_ratio, np.inf)
         np.minimum(self.closest_ratio, checked, out=self.closest_ratio)
-        if previous_active.any():
-            self.min_separation_ratio = min(
-                self.min_separation_ratio, float(checked[previous_active].min())
-            )
 
     def step(self) -> None:
         """Advance every flying agent by one ``dt``."""
@@ -1239,6 +1234,12 @@ class CompiledSwarm:
         )
         self._collect(self._previous_active)
         self._pending = False
+
+    @property
+    def min_separation_ratio(self) -> float:
+        """The closest approach of any pair so far, over its protected radius (with
+        ``count_violations``; inf before any check): the least of ``closest_ratio``."""
+        return float(np.min(self.closest_ratio, initial=np.inf))
 
     @property
     def violations(self) -> int:
