@@ -53,7 +53,7 @@ Job = tuple[str, str, int]
 #: :data:`COMPARISON_ROUNDS` times in turn (this machine's speed drifts from one minute to
 #: the next), and :func:`run_jobs` keeps each job's best round. Without RVO2 its records
 #: say why and carry no figures.
-COMPARISON_ROUNDS = 3
+COMPARISON_ROUNDS = 5
 _SWARM_COMPARISON: tuple[Job, ...] = (
     ("swarm", "kernel", 5000),
     ("swarm", "rvo2", 5000),
