@@ -27,7 +27,14 @@ import sys
 
 import numpy as np
 
-from wingfield.bench.cases import RADIUS, SPEED, TOLERANCE, traffic_scenario
+from wingfield.bench.cases import (
+    NEAR_MISS_RATIOS,
+    RADIUS,
+    SPEED,
+    TOLERANCE,
+    near_misses,
+    traffic_scenario,
+)
 from wingfield.fields.cauchy import closing_cosine
 from wingfield.guidance import GRAVITY, GuidanceParams, attractive_force, repulsive_force
 from wingfield.kernels.stepper import CompiledSwarm
@@ -77,14 +84,15 @@ def main(arguments: list[str]) -> None:
     position, course, active = np.array(positions), np.array(courses), np.array(actives)
     command = np.array(commands)
     goal, start = swarm.goal, swarm.start
+    counts = " / ".join(str(count) for count in near_misses(swarm.closest_ratio).values())
     print(
         f"traffic N={n_agents} seed={seed} cutoff={cutoff} {overrides}: "
         f"arrived {int(swarm.reached.sum())}/{n_agents}, violating pairs {swarm.violations}, "
         f"closest {swarm.min_separation_ratio:.3f} b, "
         f"time to goal mean {float(np.nanmean(swarm.time_to_goal)):.1f} s, "
         f"median {float(np.nanmedian(swarm.time_to_goal)):.1f} s; near misses (UAVs that "
-        f"came within 1.2 b / 1.5 b of a higher-numbered UAV) "
-        f"{int(np.sum(swarm.closest_ratio < 1.2))} / {int(np.sum(swarm.closest_ratio < 1.5))}"
+        f"came within {' / '.join(f'{ratio} b' for ratio in NEAR_MISS_RATIOS)} of a "
+        f"higher-numbered UAV) {counts}"
     )
     print(
         "   i    j   t[s]  min/b  dpsi[deg]   xi  vrel[m/s] | per UAV: err[deg] "

@@ -106,6 +106,13 @@ def test_traffic_case_flies_until_every_uav_arrives() -> None:
     assert 0 <= record["near_misses_1_2b"] <= record["near_misses_1_5b"] <= 12
 
 
+def test_near_misses_count_uavs_strictly_inside_each_threshold() -> None:
+    # exactly at a threshold is not a near miss; inf (no body ever close) is none
+    closest = np.array([0.9, 1.19, 1.2, 1.3, 1.5, 2.0, np.inf])
+    assert cases.near_misses(closest) == {"near_misses_1_2b": 2, "near_misses_1_5b": 4}
+    assert cases.near_misses(np.array([])) == {"near_misses_1_2b": 0, "near_misses_1_5b": 0}
+
+
 @pytest.mark.parametrize("engine", ["kernel", "numpy"])
 def test_latency_case_reports_percentiles(engine: str) -> None:
     (record,) = cases.latency(20, engine, quick=True)

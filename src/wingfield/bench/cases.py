@@ -30,6 +30,7 @@ __all__ = [
     "circle_scenario",
     "encounters",
     "latency",
+    "near_misses",
     "swarm",
     "traffic",
     "traffic_scenario",
@@ -444,12 +445,29 @@ def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[
             min_separation_ratio=(
                 flown.min_separation_ratio if math.isfinite(flown.min_separation_ratio) else None
             ),
-            # a smoother measure of safety than the few violating pairs: the UAVs that
-            # came within 1.2 b and 1.5 b of a higher-numbered one (at most the close pairs)
-            near_misses_1_2b=int(np.sum(flown.closest_ratio < 1.2)),
-            near_misses_1_5b=int(np.sum(flown.closest_ratio < 1.5)),
+            **near_misses(flown.closest_ratio),
         )
     ]
+
+
+#: The near-miss thresholds of the traffic record, in protected radii.
+NEAR_MISS_RATIOS = (1.2, 1.5)
+
+
+def near_misses(closest_ratio: FloatArray) -> dict[str, int]:
+    """The UAVs that came within each of :data:`NEAR_MISS_RATIOS` protected radii of a
+    higher-numbered one (``CompiledSwarm.closest_ratio``): a smoother measure of safety
+    than the few violating pairs, at most the close pairs.
+
+    Returns
+    -------
+    dict
+        ``{"near_misses_1_2b": count, "near_misses_1_5b": count}``.
+    """
+    return {
+        f"near_misses_{str(ratio).replace('.', '_')}b": int(np.sum(closest_ratio < ratio))
+        for ratio in NEAR_MISS_RATIOS
+    }
 
 
 def latency(n_obstacles: int, engine: str, quick: bool = False) -> list[Record]:
