@@ -150,6 +150,14 @@ def test_resume_refuses_a_different_spec(spec_file: Path, tmp_path: Path) -> Non
             "faults.dropout_probability",
         ),
         ('name = "x"\nruns = 5\nseed = 1\n[encounter]\nkind = "crowd"\n', "encounter.kind"),
+        (
+            'name = "x"\nruns = 5\nseed = 1\n[encounter]\ncrossing_angle_deg = [0, 200]\n',
+            "encounter.crossing_angle_deg: must lie within [0, 180] (got [0, 200])",
+        ),
+        (
+            'name = "x"\nruns = 5\nseed = 1\n[guidance]\nmax_bank_deg = 90\n',
+            "guidance.max_bank_deg: max_bank_deg must lie in (0, 90) deg (got 90)",
+        ),
         ("runs = [", "not valid TOML"),
     ],
 )

@@ -584,6 +584,34 @@ def test_guidance_params_rejections_become_scenario_errors(
     assert_names(error, path, value)
 
 
+@pytest.mark.parametrize(
+    ("new", "problem"),
+    [
+        ("max_bank_deg = 95", "max_bank_deg must lie in (0, 90) deg"),
+        ("course_dead_zone_deg = 90.0", "course_dead_zone_deg must lie in [0, 90) deg"),
+        ("reversal_taper_deg = 200.0", "reversal_taper_deg must lie in [0, 180] deg"),
+        (
+            "reversal_hysteresis_deg = 80.0",
+            "reversal_hysteresis_deg must lie in [0, 90 - reversal_taper_deg] deg",
+        ),
+        (
+            "bank_dead_zone_deg = 31.0",
+            "bank_dead_zone_deg must lie below max_bank_deg (30 deg) with jitter_suppression",
+        ),
+    ],
+)
+def test_rejected_degree_keys_are_explained_in_degrees(
+    tmp_path: Path, new: str, problem: str
+) -> None:
+    # the file writes degrees: the bounds and the angles the message names must match
+    # the value it quotes, not the radians GuidanceParams checks
+    added = new if new.startswith("max_bank_deg") else "max_bank_deg = 30\n" + new
+    error = load_error(write(tmp_path, edited("max_bank_deg = 30", added)))
+
+    assert error.problem == problem
+    assert "rad" not in str(error) and "pi" not in str(error)
+
+
 def test_agent_guidance_rejection_is_blamed_on_the_table_that_set_it(tmp_path: Path) -> None:
     error = load_error(write(tmp_path, edited("max_bank_deg = 20.0", "max_bank_deg = 90.0")))
 

@@ -92,11 +92,13 @@ def _blamed(
 ) -> ScenarioError:
     """A constructor's ``ValueError`` as a :class:`ScenarioError` on the file's key.
 
-    The constructors' messages start with the field's name, which the error already names.
+    The constructors' messages start with the field's name (or, in the file's units, its
+    key), which the error already names.
     """
     blamed = _rejected(error, where, table, field_to_key)
     words = blamed.problem.split(maxsplit=1)
-    if len(words) == 2 and words[0] in field_to_key and blamed.field != where.path:
+    named = words[0] in field_to_key or words[0] in field_to_key.values() if words else False
+    if len(words) == 2 and named and blamed.field != where.path:
         blamed.problem = words[1]
     return blamed
 

@@ -5,7 +5,8 @@ A scenario file names its quantities in the units a person writes (``duration_s`
 and builds the frozen dataclasses of :mod:`wingfield.sim.scenario`. Every problem is
 raised as a :class:`ScenarioError` that names the file, the dotted path of the field and
 the bad value, for example ``head-on.toml: agents[1].airspeed_mps: must be positive
-(got -3.0)``.
+(got -3.0)``; a key in degrees is explained in degrees (``guidance.max_bank_deg:
+max_bank_deg must lie in (0, 90) deg (got 95)``).
 
 The format::
 
@@ -323,6 +324,28 @@ def _strip_got(message: str) -> str:
     return re.sub(r",? got .*$", "", message)
 
 
+def _in_file_units(problem: str, key: str, field_to_key: Mapping[str, str]) -> str:
+    """``problem`` in the units of the file's ``key``.
+
+    The constructors check angles in radians; for a key in degrees (``..._deg``) the
+    bounds (``pi/2``, ``0.61 rad``) are given in degrees and the angle fields it names by
+    their file keys, so that the message reads in the units of the value it quotes.
+    """
+    if not key.endswith("_deg"):
+        return problem
+    for field, file_key in field_to_key.items():
+        if file_key.endswith("_deg"):
+            problem = re.sub(rf"\b{field}\b", file_key, problem)
+    problem = re.sub(
+        r"([-+]?\d[\d.]*(?:e[-+]?\d+)?) rad\b",
+        lambda number: f"{math.degrees(float(number.group(1))):.10g} deg",
+        problem,
+    )
+    problem = re.sub(r"\bpi/2\b", "90", problem)
+    problem = re.sub(r"\bpi\b", "180", problem)
+    return re.sub(r"\brad\b", "deg", problem)
+
+
 def _rejected(
     error: ValueError,
     where: _Where,
@@ -338,7 +361,7 @@ def _rejected(
     words = message.split(maxsplit=1)
     key = field_to_key.get(words[0]) if words else None
     if key is not None and key in table:
-        return where.error(key, _strip_got(message), table[key])
+        return where.error(key, _in_file_units(_strip_got(message), key, field_to_key), table[key])
     return ScenarioError(where.source, where.path, message)
 
 
