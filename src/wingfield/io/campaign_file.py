@@ -97,8 +97,8 @@ def _blamed(
     """
     blamed = _rejected(error, where, table, field_to_key)
     words = blamed.problem.split(maxsplit=1)
-    named = words[0] in field_to_key or words[0] in field_to_key.values() if words else False
-    if len(words) == 2 and named and blamed.field != where.path:
+    named = len(words) == 2 and (words[0] in field_to_key or words[0] in field_to_key.values())
+    if named and blamed.field != where.path:
         blamed.problem = words[1]
     return blamed
 
