@@ -1,13 +1,13 @@
 """The kernels compiled once before a parallel test run, and the flight the
 reproducibility test compares between a fresh compilation and numba's cache.
 
-Under ``pytest -n``, every worker compiles each kernel it meets (the swarm step alone
-takes two to three minutes on this machine kind), and the reproducibility test compiles
-the step once more into an empty cache. So ``conftest.py`` compiles them first, in two
-processes at once: one flies :data:`FLIGHT` (the swarm step), the other calls the other
-kernels once (:data:`OTHER_KERNELS`). The workers then load them from the cache. When the
-step was compiled there afresh (the cache held none), its flight is kept, and the
-reproducibility test only has to fly it again from the cache.
+Under ``pytest -n``, every worker would compile each kernel it meets, and the
+reproducibility test compiles the step once more into an empty cache. So ``conftest.py``
+compiles them first, in two processes at once: one flies :data:`FLIGHT` (the two-phase
+step), the other compiles the other kernel families
+(:func:`wingfield.sim.compilation.warm`). The workers then load them from the cache.
+When the step was compiled there afresh (the cache held none), its flight is kept, and
+the reproducibility test only has to fly it again from the cache.
 """
 
 from __future__ import annotations
@@ -24,41 +24,24 @@ __all__ = ["FLIGHT", "OTHER_KERNELS", "RECORD_VARIABLE", "fly", "warm", "warmed_
 #: commands, and how many times the step came from numba's cache (0: compiled here).
 FLIGHT = """
 import hashlib
-from wingfield.bench.cases import TOLERANCE, traffic_scenario
-from wingfield.kernels import stepper
-swarm = stepper.CompiledSwarm(traffic_scenario(1000, 7), cutoff_tolerance=TOLERANCE)
+from wingfield.bench.cases import compiled_flight, traffic_scenario
+from wingfield.kernels import step
+from wingfield.sim.compilation import warm
+warm(["step"])
+flight = compiled_flight(traffic_scenario(1000, 7))
 digest = hashlib.sha256()
 for _ in range(300):
-    swarm.step()
-    digest.update(swarm.position.tobytes())
-    digest.update(swarm.last_command.tobytes())
-hits = sum(stepper._fly_steps.stats.cache_hits.values())
+    flight.step()
+    digest.update(flight.state.position.tobytes())
+    digest.update(flight.last_command.tobytes())
+hits = sum(step.fly_steps.stats.cache_hits.values())
 print(digest.hexdigest(), hits)
 """
 
-#: One call of each of the other kernels the tests use, on small inputs of the same types.
+#: The other kernel families, compiled (or loaded) once.
 OTHER_KERNELS = """
-import numpy as np
-from wingfield.campaign import CampaignSpec, fly_batch, sample_batch
-from wingfield.campaign.simulator import unmitigated
-from wingfield.kernels import field, stepper
-from wingfield.kernels.neighbours import neighbour_pairs
-rng = np.random.default_rng(0)
-position = rng.uniform(-300.0, 300.0, (6, 2))
-velocity = rng.normal(0.0, 15.0, (6, 2))
-radius = np.full(6, 30.0)
-field.cauchy_force_kernel(position, velocity, 30.0)
-field.all_pairs_force(position, velocity, radius)
-field.all_pairs_force(position[None], velocity[None], radius[None])
-neighbour_pairs(position, 100.0)
-start = rng.uniform(-500.0, 500.0, (2, 2, 2))
-stepper.fly_encounters(start, -start, 15.0, 30.0, dt=0.1, max_steps=20)
-stepper.one_uav_step(position[0], 0.0, 15.0, np.array([900.0, 0.0]), position[1:],
-                     velocity[1:], radius[1:])
-spec = CampaignSpec(name="warm-up", runs=2, seed=1)
-setup = sample_batch(spec, np.arange(2, dtype=np.int64))
-fly_batch(setup, spec.guidance, spec.dt)
-fly_batch(setup, unmitigated(spec.guidance), spec.dt)
+from wingfield.sim.compilation import warm
+warm(["onboard", "field", "neighbours"])
 """
 
 #: The environment variable that tells the tests where the warm-up kept its flight.

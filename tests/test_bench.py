@@ -43,6 +43,23 @@ def test_swarm_case_reports_agent_steps(engine: str) -> None:
         assert record["violations"] == 0
 
 
+def test_numpy_baseline_flies_the_same_law_as_the_kernel_on_a_swarm() -> None:
+    # the swarm case's ratio compares two engines of one law, not two laws: they agree to
+    # rounding (which the crowded circle then amplifies tenfold every 10 steps, so the
+    # comparison stops after 3 s, 45 m of flight, with the bodies within the cutoff)
+    scenario = cases.circle_scenario(40, duration=10_000.0)
+    compiled = cases.compiled_flight(scenario)
+    reference = cases.numpy_flight(scenario)
+    compiled.advance(60)
+    reference.advance(60)
+    start = np.array([agent.start for agent in scenario.agents])
+    flown = np.asarray(compiled.state.position)[0]
+    assert float(np.min(np.hypot(*(flown - start).T))) > 40.0
+    np.testing.assert_allclose(flown, reference.state.position[0], atol=1e-9, rtol=0.0)
+    assert float(np.max(np.abs(compiled.state.bank))) > 0.1
+    np.testing.assert_allclose(compiled.state.bank, reference.state.bank, atol=1e-9, rtol=0.0)
+
+
 def test_rvo2_flies_the_same_circle_and_keeps_its_agents_apart(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

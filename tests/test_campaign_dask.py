@@ -1,4 +1,9 @@
-"""The Dask engine against a real scheduler and worker on 127.0.0.1 (no mocks)."""
+"""The Dask engine against a real scheduler and worker on 127.0.0.1 (no mocks).
+
+The module starts its own ``dask scheduler`` and ``dask worker`` and stops them at the end;
+every wait is bounded, and a watchdog stops the cluster if a test runs longer than
+:data:`WATCHDOG_S`, so that a hung Dask call fails instead of hanging the suite.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,6 +28,8 @@ from wingfield.io.campaign_file import parse_campaign
 pytest.importorskip("distributed")
 
 BIN = Path(sys.executable).parent
+#: Longest a test may use the cluster [s] before the watchdog stops it.
+WATCHDOG_S = 120.0
 SPEC = {
     "name": "dask test",
     "runs": 8,
@@ -42,9 +50,17 @@ def _stop(process: subprocess.Popen[bytes]) -> None:
             process.wait()
 
 
+def _stop_all(processes: list[subprocess.Popen[bytes]]) -> None:
+    for process in reversed(processes):
+        _stop(process)
+
+
 @pytest.fixture(scope="module")
-def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """Address of a fresh ``dask scheduler`` with one ``dask worker``; torn down after."""
+def cluster(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
+    """A fresh ``dask scheduler`` with one ``dask worker``: its address and processes;
+    torn down after the module."""
     folder = tmp_path_factory.mktemp("dask")
     scheduler_file = folder / "scheduler.json"
     common = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": folder}
@@ -93,10 +109,24 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
         with Client(address, timeout=30) as client:
             client.wait_for_workers(1, timeout=60)
+        yield address, processes
+    finally:
+        _stop_all(processes)
+
+
+@pytest.fixture
+def scheduler(cluster: tuple[str, list[subprocess.Popen[bytes]]]) -> Iterator[str]:
+    """The cluster's address, watched: stopped if the test outlasts :data:`WATCHDOG_S`."""
+    address, processes = cluster
+    for process in processes:
+        assert process.poll() is None, "the dask cluster is not running"
+    watchdog = threading.Timer(WATCHDOG_S, _stop_all, args=(processes,))
+    watchdog.daemon = True
+    watchdog.start()
+    try:
         yield address
     finally:
-        for process in reversed(processes):
-            _stop(process)
+        watchdog.cancel()
 
 
 def test_dask_gives_the_same_rows_as_local_processes(scheduler: str, tmp_path: Path) -> None:

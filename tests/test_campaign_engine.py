@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +19,9 @@ from wingfield.campaign import run_campaign
 from wingfield.campaign.engine import same_rows
 from wingfield.campaign.results import read_runs
 from wingfield.cli import main
+from wingfield.guidance import with_changes
 from wingfield.io.campaign_file import load_campaign
+from wingfield.models import vehicle_with_changes
 
 BIN = Path(sys.executable).parent
 SPEC = """
@@ -45,11 +49,19 @@ def spec_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def reference(spec_file: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
-    """The rows of a clean campaign flown in this process (one worker)."""
-    out = tmp_path_factory.mktemp("reference")
-    run_campaign(load_campaign(spec_file), out, workers=1)
-    return read_runs(out)
+def flown(spec_file: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder of a clean campaign flown by the command line in this process (one
+    worker)."""
+    out = tmp_path_factory.mktemp("reference") / "c"
+    arguments = ["campaign", str(spec_file), "--out", str(out), "--workers", "1", "--json"]
+    assert main(arguments) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(flown: Path) -> dict[str, np.ndarray]:
+    """The rows of :func:`flown`."""
+    return read_runs(flown)
 
 
 def test_one_and_two_workers_give_identical_rows(
@@ -65,8 +77,8 @@ def test_one_and_two_workers_give_identical_rows(
     assert set(np.unique(rows["position_noise_m"])) == {0.0, 12.0}
 
 
-def test_the_summary_counts_the_rows(reference: dict[str, np.ndarray], tmp_path: Path) -> None:
-    summary = json.loads((Path(_fresh(tmp_path)) / "summary.json").read_text())
+def test_the_summary_counts_the_rows(flown: Path, reference: dict[str, np.ndarray]) -> None:
+    summary = json.loads((flown / "summary.json").read_text())
     assert summary["runs"] == summary["completed"] == 12
     assert summary["violations"] == int(np.count_nonzero(reference["violated"]))
     assert summary["unmitigated_violations"] == int(
@@ -79,13 +91,6 @@ def test_the_summary_counts_the_rows(reference: dict[str, np.ndarray], tmp_path:
     assert nmac["unmitigated_count"] == int(
         np.count_nonzero(reference["unmitigated_min_separation_m"] < 152.4)
     )
-
-
-def _fresh(out: Path) -> Path:
-    spec = out / "spec.toml"
-    spec.write_text(SPEC, encoding="utf-8")
-    assert main(["campaign", str(spec), "--out", str(out / "c"), "--workers", "1", "--json"]) == 0
-    return out / "c"
 
 
 def test_kill_and_resume_loses_and_duplicates_nothing(
@@ -110,26 +115,66 @@ def test_kill_and_resume_loses_and_duplicates_nothing(
         process.wait()
     parts_before = len(list((out / "runs").glob("part-*.parquet")))
     assert 1 <= parts_before < 6
-    # without --resume the folder is refused
-    assert subprocess.run(command, capture_output=True).returncode == 2
-    finished = subprocess.run([*command, "--resume", "--workers", "1"], capture_output=True)
-    assert finished.returncode == 0, finished.stderr
+    # without --resume the folder is refused; with it the campaign is finished (in this
+    # process: all that survives the kill is on disk)
+    arguments = command[1:]
+    assert main(arguments) == 2
+    assert main([*arguments, "--resume", "--workers", "1", "--json"]) == 0
     rows = read_runs(out)
     assert rows["run_id"].tolist() == list(range(12))
     assert same_rows(rows, reference)
     assert not list((out / "runs").glob(".*.tmp"))
+    assert len(list((out / "runs").glob("part-*.parquet"))) == 6  # one per batch
     # resuming a finished campaign flies nothing and changes nothing
     again = run_campaign(load_campaign(spec_file), out, resume=True)
     assert again.flown_batches == 0
     assert same_rows(read_runs(out), reference)
 
 
-def test_resume_refuses_a_different_spec(spec_file: Path, tmp_path: Path) -> None:
-    other = tmp_path / "other.toml"
-    other.write_text(SPEC.replace("seed = 7", "seed = 8").replace("runs = 12", "runs = 3"))
-    run_campaign(load_campaign(other), tmp_path / "c", workers=1)
+@pytest.mark.parametrize(
+    "change",
+    [
+        ("seed = 7", "seed = 8"),
+        ("[faults]", "[guidance]\nk_rep0 = 25.0\n[faults]"),
+        ("[faults]", "[vehicle]\nroll_damping = 100.0\n[faults]"),
+    ],
+    ids=["seed", "law", "vehicle"],
+)
+def test_resume_refuses_a_different_spec(tmp_path: Path, change: tuple[str, str]) -> None:
+    small = SPEC.replace("runs = 12", "runs = 3")
+    first, second = tmp_path / "first.toml", tmp_path / "second.toml"
+    first.write_text(small, encoding="utf-8")
+    second.write_text(small.replace(*change), encoding="utf-8")
+    assert second.read_text(encoding="utf-8") != small
+    run_campaign(load_campaign(first), tmp_path / "c", workers=1)
+    # the same spec resumes (nothing left to fly); one that differs only by ``change`` does not
+    assert run_campaign(load_campaign(first), tmp_path / "c", resume=True).flown_batches == 0
     with pytest.raises(ValueError, match="different spec"):
-        run_campaign(load_campaign(spec_file), tmp_path / "c", resume=True)
+        run_campaign(load_campaign(second), tmp_path / "c", resume=True)
+
+
+def test_identity_changes_with_the_law_and_the_vehicle(spec_file: Path) -> None:
+    spec = load_campaign(spec_file)
+    identity = spec.identity()
+    assert json.loads(json.dumps(identity)) == identity  # plain JSON data
+    assert identity["guidance"]["method"] == "cauchy"
+    assert identity["guidance"]["k_rep0"] == spec.guidance.repulsion.k_rep0
+    assert identity["vehicle"]["model"] == "kinematic"
+    assert identity["vehicle"]["roll_damping"] == spec.vehicle.roll_damping
+    assert replace(spec).identity() == identity
+    assert load_campaign(spec_file).identity() == identity
+    changed = {
+        "law parameter": replace(spec, guidance=with_changes(spec.guidance, {"k_rep0": 25.0})),
+        "law": replace(spec, guidance=with_changes(spec.guidance, {"method": "khatib"})),
+        "autopilot": replace(spec, vehicle=vehicle_with_changes(spec.vehicle, {"max_bank": 0.5})),
+        "airframe": replace(
+            spec, vehicle=vehicle_with_changes(spec.vehicle, {"roll_damping": 100.0})
+        ),
+    }
+    for what, other in changed.items():
+        assert other.identity() != identity, what
+    assert changed["law"].identity()["guidance"]["method"] == "khatib"
+    assert changed["autopilot"].identity()["vehicle"]["max_bank"] == 0.5
 
 
 @pytest.mark.parametrize(
@@ -152,11 +197,24 @@ def test_resume_refuses_a_different_spec(spec_file: Path, tmp_path: Path) -> Non
         ('name = "x"\nruns = 5\nseed = 1\n[encounter]\nkind = "crowd"\n', "encounter.kind"),
         (
             'name = "x"\nruns = 5\nseed = 1\n[encounter]\ncrossing_angle_deg = [0, 200]\n',
-            "encounter.crossing_angle_deg: must lie within [0, 180] (got [0, 200])",
+            "encounter.crossing_angle_deg: must lie in [0, 180] deg (got [0, 200])",
         ),
         (
             'name = "x"\nruns = 5\nseed = 1\n[guidance]\nmax_bank_deg = 90\n',
-            "guidance.max_bank_deg: max_bank_deg must lie in (0, 90) deg (got 90)",
+            "guidance.max_bank_deg: must lie in (0, 90) deg (got 90)",
+        ),
+        (
+            'name = "x"\nruns = 5\nseed = 1\n[guidance]\nkhatib_gain = 3\n',
+            "guidance.khatib_gain: unknown key here (a key of method 'khatib', not of "
+            "'cauchy') (got 3)",
+        ),
+        (
+            'name = "x"\nruns = 5\nseed = 1\n[vehicle]\nroll_dampng = 3\n',
+            "vehicle.roll_dampng: unknown key (did you mean 'roll_damping'?) (got 3)",
+        ),
+        (
+            'name = "x"\nruns = 5\nseed = 1\n[vehicle]\nroll_damping = -1\n',
+            "vehicle.roll_damping: must be positive (got -1)",
         ),
         ("runs = [", "not valid TOML"),
     ],
@@ -187,8 +245,9 @@ def test_bad_command_lines_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "exclude each other" in capsys.readouterr().err
 
 
-def test_report_writes_markdown_and_plots(tmp_path: Path) -> None:
-    out = _fresh(tmp_path)
+def test_report_writes_markdown_and_plots(flown: Path, tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    shutil.copytree(flown, out)
     assert main(["report", str(out)]) == 0
     report = (out / "report.md").read_text(encoding="utf-8")
     summary = json.loads((out / "summary.json").read_text())

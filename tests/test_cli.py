@@ -14,7 +14,10 @@ from typing import Any
 import pytest
 from tables import read_csv
 
-from wingfield.cli import DEMO_SCENARIOS, EXIT_BAD_INPUT, main
+from wingfield.cli import build_parser, main
+from wingfield.commands.common import EXIT_BAD_INPUT
+from wingfield.commands.demo import DEMO_SCENARIOS
+from wingfield.guidance import METHODS
 from wingfield.io import load_scenario
 from wingfield.io.results import TRAJECTORY_COLUMNS
 from wingfield.sim import simulate
@@ -185,7 +188,8 @@ def test_run_head_on_keeps_the_promise(head_on: dict[str, Any]) -> None:
 def test_run_method_none_flies_into_the_obstacle(
     capsys: pytest.CaptureFixture[str], head_on: dict[str, Any]
 ) -> None:
-    data = run_json(capsys, "head-on", "--method", "none")
+    # the closest approach comes after about 33 s: 45 s of flight hold it
+    data = run_json(capsys, "head-on", "--method", "none", "--set", "duration_s=45")
     assert data["method"] == "none"
     assert data["violations"] >= 1
     assert data["pairs"][0]["violated"] is True
@@ -195,10 +199,77 @@ def test_run_method_none_flies_into_the_obstacle(
 def test_run_method_khatib_runs_the_classic_field(
     capsys: pytest.CaptureFixture[str], head_on: dict[str, Any]
 ) -> None:
-    data = run_json(capsys, "head-on", "--method", "khatib")
+    data = run_json(capsys, "head-on", "--method", "khatib", "--set", "duration_s=45")
     assert data["method"] == "khatib"
     assert set(data) == TOP_KEYS
     assert data["min_separation_m"] != pytest.approx(head_on["min_separation_m"], abs=1.0)
+
+
+def test_run_method_khatib_keeps_the_shared_keys_of_a_cauchy_guidance_table(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # buildings-and-intruder's [guidance] sets k_rep0, which khatib does not take
+    cauchy = run_json(capsys, "buildings-and-intruder", "--set", "duration_s=30")
+    data = run_json(
+        capsys, "buildings-and-intruder", "--method", "khatib", "--set", "duration_s=30"
+    )
+    assert cauchy["method"] == "cauchy"
+    assert data["method"] == "khatib"
+    assert set(data) == TOP_KEYS
+    assert [agent["id"] for agent in data["agents"]] == ["uav1"]
+    assert len(data["pairs"]) == 4
+    assert data["agents"][0]["path_length_m"] == pytest.approx(30 * 15.0, rel=1e-6)
+    # the laws differ: the UAV's track does
+    assert data["agents"][0]["max_cross_track_m"] != pytest.approx(
+        cauchy["agents"][0]["max_cross_track_m"], abs=1e-3
+    )
+
+
+def test_run_engine_compiled_and_numpy_report_the_same_flight(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    numpy = run_json(capsys, "head-on", "--engine", "numpy")
+    compiled = run_json(capsys, "head-on", "--engine", "compiled")
+    for data in (numpy, compiled):
+        assert set(data) == TOP_KEYS
+        assert data["all_reached"] is True
+        assert data["violations"] == 0
+    arrival = [data["agents"][0]["time_to_goal_s"] for data in (numpy, compiled)]
+    assert arrival[0] > 0.0
+    assert arrival[1] == pytest.approx(arrival[0], abs=1e-6)
+    assert compiled["min_separation_m"] == pytest.approx(numpy["min_separation_m"], abs=1e-6)
+    assert compiled["min_separation_m"] > compiled["pairs"][0]["protected_radius_m"]
+
+
+def test_run_engine_compiled_refuses_a_law_it_has_no_twin_of(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, out, err = run_cli(
+        capsys, "run", "head-on", "--method", "khatib", "--engine", "compiled", "--json"
+    )
+    assert out == ""
+    assert_one_line_error(code, err, "compiled engine cannot fly", "khatib")
+
+
+def test_run_engine_defaults_to_auto() -> None:
+    assert build_parser().parse_args(["run", "head-on"]).engine == "auto"
+
+
+def test_run_unknown_engine_is_an_argparse_error(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", "head-on", "--engine", "fast"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--engine" in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_run_method_takes_every_registered_law(
+    capsys: pytest.CaptureFixture[str], method: str
+) -> None:
+    data = run_json(capsys, "head-on", "--method", method, "--set", "duration_s=5")
+    assert data["method"] == method
 
 
 def test_run_method_overrides_an_agent_guidance_table(
@@ -215,7 +286,7 @@ def test_run_method_overrides_an_agent_guidance_table(
 def test_run_set_form_paper_changes_the_flight(
     capsys: pytest.CaptureFixture[str], head_on: dict[str, Any]
 ) -> None:
-    data = run_json(capsys, "head-on", "--set", "guidance.form=paper")
+    data = run_json(capsys, "head-on", "--set", "guidance.form=paper", "--set", "duration_s=45")
     assert data["method"] == "cauchy"
     assert abs(data["min_separation_m"] - head_on["min_separation_m"]) > 1.0
 
@@ -394,7 +465,32 @@ def write(tmp_path: Path, name: str, text: str | bytes) -> Path:
         (
             "radius.toml",
             MINI.replace("protected_radius_m = 15.0", "protected_radius_m = 0"),
-            ["obstacles[0].protected_radius_m", "0"],
+            ["obstacles[0].protected_radius_m", "must be positive", "(got 0)"],
+        ),
+        (
+            "bank.toml",
+            MINI.replace("[[agents]]", "[guidance]\nmax_bank_deg = 95\n\n[[agents]]"),
+            ["guidance.max_bank_deg: must lie in (0, 90) deg (got 95)"],
+        ),
+        (
+            "other-law.toml",
+            MINI.replace("[[agents]]", "[guidance]\nkhatib_gain = 3\n\n[[agents]]"),
+            ["guidance.khatib_gain", "a key of method 'khatib'", "(got 3)"],
+        ),
+        (
+            "vehicle-key.toml",
+            MINI.replace("[[agents]]", "[guidance]\nroll_damping = 90\n\n[[agents]]"),
+            ["guidance.roll_damping", "a key of the [vehicle] table", "(got 90)"],
+        ),
+        (
+            "model.toml",
+            MINI.replace("[[agents]]", '[vehicle]\nmodel = "rigid"\n\n[[agents]]'),
+            ["vehicle.model", "'kinematic'", "(got 'rigid')"],
+        ),
+        (
+            "inside.toml",
+            MINI.replace("position = [200.0, 10.0]", "position = [5.0, 0.0]"),
+            ["agents[0].start", "inside static obstacle 'tower'", "(got [0.0, 0.0])"],
         ),
     ],
 )
@@ -440,6 +536,10 @@ def test_run_unknown_built_in_name_lists_the_built_ins(
         ("agents.0.airspeed_mps=fast", ["agents[0].airspeed_mps", "'fast'"]),
         ("duration_s=-1", ["duration_s", "-1"]),
         ("guidance.max_bank=35", ["guidance.max_bank", "max_bank_deg"]),
+        ("guidance.khatib_gain=3", ["guidance.khatib_gain", "a key of method 'khatib'", "3"]),
+        ("guidance.roll_damping=90", ["guidance.roll_damping", "[vehicle] table", "90"]),
+        ("vehicle.model=rigid", ["vehicle.model", "'kinematic'", "'rigid'"]),
+        ("vehicle.roll_stiffness=-1", ["vehicle.roll_stiffness", "must be positive", "-1"]),
     ],
 )
 def test_run_bad_set_exits_2_with_one_line(
@@ -460,11 +560,12 @@ def test_run_out_on_an_existing_file_exits_2(
     assert blocker.read_text(encoding="utf-8") == "keep\n"
 
 
-def test_run_unknown_method_is_an_argparse_error(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exit_info:
-        main(["run", "head-on", "--method", "magic"])
-    assert exit_info.value.code == 2
-    assert "--method" in capsys.readouterr().err
+def test_run_unknown_method_is_one_line_naming_the_registered_laws(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, _, err = run_cli(capsys, "run", "head-on", "--method", "magic")
+    assert_one_line_error(code, err, "--method: unknown guidance law 'magic'")
+    assert all(method in err for method in METHODS)
 
 
 # --- help ----------------------------------------------------------------------------------
@@ -488,8 +589,6 @@ def documented_commands() -> dict[str, set[str]]:
 def parser_commands() -> set[str]:
     """Every subcommand the ``wingfield`` parser knows."""
     import argparse
-
-    from wingfield.cli import build_parser
 
     actions = build_parser()._subparsers._group_actions  # type: ignore[union-attr]
     return {
@@ -521,14 +620,21 @@ def test_help_mentions_every_documented_subcommand(capsys: pytest.CaptureFixture
         assert re.search(rf"^\s+{command}\b", text, flags=re.MULTILINE), command
 
 
-@pytest.mark.parametrize("command", ["run", "scenarios", "field", "demo"])
+@pytest.mark.parametrize("command", sorted(parser_commands()))
 def test_subcommand_help_mentions_every_documented_option(
     capsys: pytest.CaptureFixture[str], command: str
 ) -> None:
     text = help_text(capsys, command)
     assert text.startswith(f"usage: wingfield {command}")
+    assert "Traceback" not in text
     for option in documented_commands().get(command, set()):
         assert option in text, option
+
+
+def test_run_help_names_the_engines(capsys: pytest.CaptureFixture[str]) -> None:
+    text = help_text(capsys, "run")
+    assert "--engine" in text
+    assert "{auto,numpy,compiled}" in text
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:
@@ -589,7 +695,8 @@ def run_process(*args: str, cwd: Path | None = None) -> subprocess.CompletedProc
 
 
 def test_process_run_json_exits_0_with_clean_stderr(tmp_path: Path) -> None:
-    result = run_process("run", "head-on", "--json", cwd=tmp_path)
+    # past the closest approach (about 33 s in), short of the goal
+    result = run_process("run", "head-on", "--json", "--set", "duration_s=45", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     assert result.stderr == ""  # no progress bar when writing JSON

@@ -1,5 +1,5 @@
 """Tests of the attractive fields, Khatib's baseline, the path-following vector fields and
-``wingfield.angles.wrap_angle``."""
+``wingfield.geometry.wrap_angle``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from wingfield.angles import wrap_angle
 from wingfield.fields import (
     bounded_attraction,
     khatib_force,
@@ -21,6 +20,7 @@ from wingfield.fields import (
     straight_line_course,
 )
 from wingfield.fields.vector_field import DEFAULT_COURSE_AT_INFINITY, cross_track_error
+from wingfield.geometry import wrap_angle
 
 EXAMPLES = settings(max_examples=200, deadline=None)
 _coordinate = st.floats(-1e4, 1e4, allow_subnormal=False)
@@ -438,9 +438,9 @@ def test_wrap_angle_leaves_angles_inside_the_interval_unchanged(angle):
 
 
 def test_wrap_angle_equals_the_compiled_wrap_bit_for_bit():
-    pair = pytest.importorskip("wingfield.kernels._pair")
+    arithmetic = pytest.importorskip("wingfield.kernels.arithmetic")
     numba = pytest.importorskip("numba")
-    wrap_one = numba.njit(lambda angle: pair.wrap_scalar(angle))
+    wrap_one = numba.njit(lambda angle: arithmetic.wrap_scalar(angle))
     rng = np.random.default_rng(12)
     below_pi = np.nextafter(math.pi, 0.0)
     angles = np.concatenate(

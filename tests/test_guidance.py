@@ -1,45 +1,57 @@
-"""Guidance: forces to course and bank commands, the tie-break, invariants, degenerate cases."""
+"""Guidance: the stages of the potential-field laws, the whole law, the tie-break,
+invariants, degenerate cases, the conformance check and the registry of laws."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wingfield.fields import cauchy_force
 from wingfield.guidance import (
-    GuidanceParams,
-    attractive_force,
-    bank_command,
+    ATTRACTIONS,
+    DEFAULT_METHOD,
+    LAWS,
+    METHODS,
+    Attraction,
+    CauchyRepulsion,
+    ForceDirection,
+    GuidanceCommand,
+    GuidanceLaw,
+    KhatibRepulsion,
+    NoRepulsion,
+    Observation,
+    PotentialFieldLaw,
+    TurnConfidence,
+    build_law,
+    check_guidance_law,
     course_command,
-    filter_bank_command,
-    guidance_commands,
-    guidance_step,
-    initial_guidance_memory,
+    law_entry,
+    law_values,
     near_lift,
-    repulsive_force,
     right_of_way_position,
-    track_force_direction,
-    turn_confidence,
+    with_changes,
 )
+from wingfield.models import HeadingAutopilot
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
+from wingfield.validation import FieldError
 
-DEFAULT = GuidanceParams()
-#: The default law with the taper centred at half a turn (no hysteresis).
-TAPERED = GuidanceParams(reversal_hysteresis=0.0)
+DEFAULT = build_law()
+#: The registered laws built as potential fields (attraction, repulsion, confidence).
+POTENTIAL_FIELDS = ("cauchy", "khatib", "none")
 
 
 def _rotation(angle: float) -> np.ndarray:
     return np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
 
 
-def _scene(
-    rng: np.random.Generator, n_agents: int = 3, n_obstacles: int = 4
-) -> dict[str, np.ndarray]:
+def _scene(rng: np.random.Generator, n_agents: int = 3, n_obstacles: int = 4) -> Observation:
+    """N UAVs among the N UAVs and K obstacles, one shared snapshot of the bodies."""
     position = rng.uniform(-300, 300, size=(n_agents, 2))
     course = rng.uniform(-math.pi, math.pi, size=n_agents)
     velocity = rng.uniform(12, 25, size=(n_agents, 1)) * np.stack(
@@ -49,190 +61,66 @@ def _scene(
     obstacle_velocity = rng.uniform(-10, 10, size=(n_obstacles, 2))
     mask = np.ones((n_agents, n_agents + n_obstacles), dtype=bool)
     mask[np.arange(n_agents), np.arange(n_agents)] = False
-    return {
-        "position": position,
-        "velocity": velocity,
-        "goal": rng.uniform(-800, 800, size=(n_agents, 2)),
-        "path_start": rng.uniform(-800, 800, size=(n_agents, 2)),
-        "body_position": np.concatenate((position, obstacles)),
-        "body_velocity": np.concatenate((velocity, obstacle_velocity)),
-        "body_radius": rng.uniform(5, 60, size=n_agents + n_obstacles),
-        "body_mask": mask,
-    }
-
-
-def _transformed(
-    scene: dict[str, np.ndarray], matrix: np.ndarray, shift: np.ndarray
-) -> dict[str, np.ndarray]:
-    moved = dict(scene)
-    for key in ("position", "goal", "path_start", "body_position"):
-        moved[key] = scene[key] @ matrix.T + shift
-    for key in ("velocity", "body_velocity"):
-        moved[key] = scene[key] @ matrix.T
-    return moved
-
-
-def test_bank_command_saturates_at_the_bank_limit() -> None:
-    paper = GuidanceParams(max_bank=math.radians(30.0), jitter_suppression=False)
-    commands = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, paper)
-    np.testing.assert_allclose(np.abs(commands), math.radians(30.0))
-    assert commands[0] > 0 > commands[1]
-    # with jitter suppression too: the bank dead zone is stretched to end at the limit
-    params = replace(paper, jitter_suppression=True)
-    suppressed = bank_command([1.0, -1.0, 1.5], 0.0, 25.0, params)
-    np.testing.assert_allclose(np.abs(suppressed), math.radians(30.0), rtol=1e-12)
-    assert suppressed[0] > 0 > suppressed[1]
-
-
-def _suppressed_law(error: np.ndarray, speed: float, params: GuidanceParams) -> np.ndarray:
-    """The law of the guidance module docstring with the taper, written out independently."""
-    shrunk = np.sign(error) * np.maximum(np.abs(error) - params.course_dead_zone, 0.0)
-    bank = np.clip(
-        np.arctan(speed * params.heading_gain * shrunk / 9.80665),
-        -params.max_bank,
-        params.max_bank,
-    )
-    stretch = params.max_bank / (params.max_bank - params.bank_dead_zone)
-    bank = np.sign(bank) * np.maximum(np.abs(bank) - params.bank_dead_zone, 0.0) * stretch
-    result: np.ndarray = bank * np.clip((math.pi - np.abs(error)) / params.reversal_taper, 0, 1)
-    return result
-
-
-def test_jitter_suppression_makes_the_bank_command_continuous_at_half_a_turn_with_the_taper() -> (
-    None
-):
-    just_left = math.pi - 1e-9
-    paper = GuidanceParams(jitter_suppression=False)
-    raw = bank_command([just_left, -just_left], 0.0, 15.0, paper)
-    assert raw[0] == pytest.approx(paper.max_bank) and raw[1] == pytest.approx(-paper.max_bank)
-    tapered = bank_command([just_left, -just_left], 0.0, 15.0, TAPERED)
-    np.testing.assert_allclose(tapered, 0.0, atol=1e-8)
-    # the same turn direction as the paper's law, the written-out law, and no jump anywhere
-    errors = np.linspace(-math.pi, math.pi, 2001)
-    suppressed = bank_command(errors, 0.0, 15.0, TAPERED)
-    plain = bank_command(errors, 0.0, 15.0, paper)
-    assert np.all(np.sign(suppressed) * np.sign(plain) >= 0.0)
-    assert np.all(np.abs(suppressed) <= np.abs(plain))
-    np.testing.assert_allclose(suppressed, _suppressed_law(errors, 15.0, TAPERED), atol=1e-15)
-    assert np.max(np.abs(np.diff(suppressed))) < 0.01
-    # the command is zero within both dead zones and leaves them continuously
-    inside = np.abs(errors) <= TAPERED.course_dead_zone
-    np.testing.assert_array_equal(suppressed[inside], 0.0)
-    assert np.count_nonzero(suppressed) > 0.9 * errors.size
-    # near half a turn it is zero only at half a turn: a UAV flying away from its goal
-    # turns back (the dead zone comes before the taper)
-    near_half_turn = np.linspace(math.pi - 0.3, math.pi - 1e-6, 500)
-    assert np.all(bank_command(near_half_turn, 0.0, 15.0, TAPERED) > 0.0)
-    assert np.all(bank_command(-near_half_turn, 0.0, 15.0, TAPERED) < 0.0)
-
-
-def test_reversal_hysteresis_moves_the_taper_past_half_a_turn_on_the_far_side() -> None:
-    width, shift = DEFAULT.reversal_taper, DEFAULT.reversal_hysteresis
-    errors = np.linspace(-math.pi, math.pi - 1e-9, 4001)
-    left = bank_command(errors, 0.0, 15.0, DEFAULT, previous=0.1)
-    right = bank_command(errors, 0.0, 15.0, DEFAULT, previous=-0.2)
-    tapered = bank_command(errors, 0.0, 15.0, TAPERED)
-    # turning left, the bank stays left through half a turn and reverses only `shift`
-    # past it (a force slightly right of the tail); turning right, the mirror image
-    behind = np.abs(errors) > math.pi - 0.5 * shift
-    assert np.all(left[behind] > 0.0) and np.all(right[behind] < 0.0)
-    mirrored = bank_command(-errors[1:], 0.0, 15.0, DEFAULT, previous=-0.2)
-    np.testing.assert_allclose(mirrored, -left[1:], atol=1e-12)
-    # the same law, seen from a point `shift` past half a turn: the taper's written-out
-    # law at the shifted error, in magnitude; no jump anywhere
-    shifted = np.angle(np.exp(1j * (errors - shift)))
-    far = np.abs(errors) > 0.5 * math.pi
-    expected = np.abs(bank_command(errors, 0.0, 15.0, replace(DEFAULT, reversal_taper=0.0)))
-    factor = np.clip((math.pi - np.abs(shifted)) / width, 0.0, 1.0)
-    np.testing.assert_allclose(np.abs(left[far]), (expected * factor)[far], atol=1e-12)
-    assert np.max(np.abs(np.diff(left))) < 0.01
-    # at exactly half a turn the held side keeps a share `shift / width` of the bank
-    full = DEFAULT.max_bank
-    half_turn = float(bank_command(math.pi, 0.0, 15.0, DEFAULT, previous=0.1))
-    assert half_turn == pytest.approx(full * shift / width, rel=1e-9)
-    # ahead of a quarter turn the last command does not matter
-    ahead = np.abs(errors) <= 0.5 * math.pi
-    np.testing.assert_array_equal(left[ahead], tapered[ahead])
-    np.testing.assert_array_equal(right[ahead], tapered[ahead])
-    # no last command (or a level one): the side of the error; half a turn is to the right
-    for previous in (math.nan, 0.0):
-        first = bank_command(errors, 0.0, 15.0, DEFAULT, previous=previous)
-        np.testing.assert_array_equal(np.sign(first[behind]), np.where(errors[behind] > 0, 1, -1))
-    # the paper's law ignores the last command
-    paper = GuidanceParams(jitter_suppression=False)
-    np.testing.assert_array_equal(
-        bank_command(errors, 0.0, 15.0, paper, previous=0.3),
-        bank_command(errors, 0.0, 15.0, paper),
+    return Observation(
+        position=position,
+        velocity=velocity,
+        goal=rng.uniform(-800, 800, size=(n_agents, 2)),
+        path_start=rng.uniform(-800, 800, size=(n_agents, 2)),
+        body_position=np.concatenate((position, obstacles))[None],
+        body_velocity=np.concatenate((velocity, obstacle_velocity))[None],
+        body_radius=rng.uniform(5, 60, size=(1, n_agents + n_obstacles)),
+        body_mask=mask,
     )
 
 
-def test_guidance_step_keeps_the_turn_of_its_memory_when_the_force_points_behind() -> None:
-    # a UAV flying east, its goal behind it and a little to its right: a right turn by
-    # the error, but it was turning left, and keeps turning left
-    position = np.array([[0.0, 0.0]])
-    velocity = np.array([[15.0, 0.0]])
-    goal = np.array([[-2000.0, -50.0]])
-    arguments = (position, velocity, [0.0], [15.0], goal, position)
-    bodies = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros((1, 0), dtype=bool))
-    turning_left = replace(initial_guidance_memory(1), bank_command=np.array([0.4]))
-    held, memory = guidance_step(*arguments, *bodies, DEFAULT, turning_left, 0.05)
-    fresh, _ = guidance_step(*arguments, *bodies, DEFAULT, initial_guidance_memory(1), 0.05)
-    tapered, _ = guidance_step(*arguments, *bodies, TAPERED, turning_left, 0.05)
-    assert float(held[0]) > 0.2
-    assert float(fresh[0]) < -0.2
-    assert -0.1 < float(tapered[0]) < 0.0
-    assert float(memory.bank_command[0]) == float(held[0])
+def _transformed(scene: Observation, matrix: np.ndarray, shift: np.ndarray) -> Observation:
+    return scene._replace(
+        position=scene.position @ matrix.T + shift,
+        goal=scene.goal @ matrix.T + shift,
+        path_start=scene.path_start @ matrix.T + shift,
+        body_position=scene.body_position @ matrix.T + shift,
+        velocity=scene.velocity @ matrix.T,
+        body_velocity=scene.body_velocity @ matrix.T,
+    )
 
 
-def test_the_bank_dead_zone_leaves_the_bank_limit_in_place() -> None:
-    # the tightest turn is the one the arrival radius assumes
-    errors = np.linspace(-2.0, 2.0, 801)
-    bank = bank_command(errors, 0.0, 15.0, DEFAULT)
-    assert float(np.max(np.abs(bank))) == pytest.approx(DEFAULT.max_bank, rel=1e-12)
-    plain = bank_command(errors, 0.0, 15.0, replace(DEFAULT, bank_dead_zone=0.0))
-    inside = np.abs(plain) <= DEFAULT.bank_dead_zone
-    np.testing.assert_array_equal(bank[inside], 0.0)
-    assert np.all(np.abs(bank) <= np.abs(plain) + 1e-15)
+def _course(law: PotentialFieldLaw, observation: Observation) -> np.ndarray:
+    """The course command of a first step (fresh memory)."""
+    command, _ = law.command(
+        observation, law.initial_memory(observation.position.shape[:-1]), 0.05
+    )
+    return command.course
+
+
+# --- the turn-confidence stage ---------------------------------------------------------
 
 
 def test_turn_confidence_scales_the_turn_where_the_repulsion_cancels_the_attraction() -> None:
-    params = GuidanceParams(force_confidence=0.5)
+    stage = TurnConfidence(force_confidence=0.5)
     pull = np.array([[1.0, 0.0], [1.0, 0.0], [0.4, 0.0], [0.0, 0.0]])
     net = np.array([[1.0, 0.0], [0.1, 0.2], [0.0, 0.1], [0.0, 0.0]])
-    confidence = turn_confidence(net, pull, 0.0, params)
+    confidence = stage.authority(net, pull, 0.0)
     np.testing.assert_allclose(confidence, [1.0, math.hypot(0.1, 0.2) / 0.5, 0.5, 1.0])
     # a steady direction is trusted whatever the size of the force, and partly steady partly
-    steady = turn_confidence(net, pull, 1.0, params)
+    steady = stage.authority(net, pull, 1.0)
     np.testing.assert_array_equal(steady, 1.0)
-    halfway = 0.5 * (1.0 + params.steady_direction)
-    partly = turn_confidence(net, pull, halfway, params)
+    halfway = 0.5 * (1.0 + stage.steady_direction)
+    partly = stage.authority(net, pull, halfway)
     np.testing.assert_allclose(partly, np.maximum(confidence, 0.5))
-    never = turn_confidence(net, pull, 1.0, replace(params, steady_direction=1.0))
+    never = replace(stage, steady_direction=1.0).authority(net, pull, 1.0)
     np.testing.assert_allclose(never, confidence)
-    off = turn_confidence(net, pull, 0.0, GuidanceParams(jitter_suppression=False))
-    none = turn_confidence(net, pull, 0.0, GuidanceParams(force_confidence=0.0))
+    off = TurnConfidence(jitter_suppression=False).authority(net, pull, 0.0)
+    none = TurnConfidence(force_confidence=0.0).authority(net, pull, 0.0)
     np.testing.assert_array_equal(off, 1.0)
     np.testing.assert_array_equal(none, 1.0)
-    # half the confidence halves the error the bank is computed from (below saturation)
-    error = math.radians(10.0)
-    half = bank_command(error, 0.0, 15.0, DEFAULT, confidence=0.5)
-    expected = _suppressed_law(
-        np.array(0.5 * error + 0.5 * DEFAULT.course_dead_zone), 15.0, DEFAULT
-    )
-    assert float(half) == pytest.approx(float(expected), rel=1e-12)
-    ignored = bank_command(
-        error, 0.0, 15.0, replace(DEFAULT, jitter_suppression=False), confidence=0.0
-    )
-    assert float(ignored) == pytest.approx(
-        math.atan(15.0 * DEFAULT.heading_gain * error / 9.80665)
-    )
+    assert off.shape == none.shape == (4,)
 
 
 def test_track_force_direction_measures_how_steady_the_force_is() -> None:
-    params = GuidanceParams(direction_filter_time=0.5)
-    memory = initial_guidance_memory(3)
+    stage = TurnConfidence(direction_filter_time=0.5)
+    memory = ForceDirection.empty((3,))
     forces = np.array([[2.0, 0.0], [0.0, 3.0], [0.0, 0.0]])
-    first, memory = track_force_direction(forces, memory, params, 0.05)
+    first, memory = stage.track(forces, memory, 0.05)
     np.testing.assert_allclose(first, [1.0, 1.0, 0.0])  # starts at the current direction
     np.testing.assert_allclose(memory.force_east, [1.0, 0.0, 0.0])
     np.testing.assert_allclose(memory.force_north, [0.0, 1.0, 0.0])
@@ -240,129 +128,76 @@ def test_track_force_direction_measures_how_steady_the_force_is() -> None:
     for step in range(60):
         sign = -1.0 if step % 2 == 0 else 1.0
         turning = np.array([[2.0, 0.0], sign * np.array([0.0, 3.0]), [0.0, 0.0]])
-        steadiness, memory = track_force_direction(turning, memory, params, 0.05)
-        flips = steadiness
+        given_memory = memory
+        before = ForceDirection(memory.force_east.copy(), memory.force_north.copy())
+        flips, memory = stage.track(turning, memory, 0.05)
     assert flips[0] == pytest.approx(1.0)
     assert flips[1] < 0.1  # a force that flips every step has no steady direction
     assert flips[2] == 0.0
-    assert np.isnan(memory.bank_command).all()  # the rest of the memory is left alone
+    # the stage returns a new memory and leaves the one it was given alone
+    assert not np.array_equal(before.force_north, memory.force_north)
+    np.testing.assert_array_equal(given_memory.force_east, before.force_east)
+    np.testing.assert_array_equal(given_memory.force_north, before.force_north)
 
 
-def test_guidance_step_turns_gently_where_a_swinging_weak_force_points_off_course() -> None:
+def test_law_turns_gently_where_a_swinging_weak_force_points_off_course() -> None:
     # a UAV flying east toward its goal, a slower body ahead and a little to its left:
     # the net force is short and points well off the course
     position = np.array([[0.0, 0.0]])
-    velocity = np.array([[15.0, 0.0]])
-    goal = np.array([[2000.0, 0.0]])
-    body_position = np.array([[0.0, 0.0], [100.0, 5.0]])
-    body_velocity = np.array([[15.0, 0.0], [8.0, 0.0]])
-    radius = np.array([30.0, 10.0])
-    mask = np.array([[False, True]])
-    arguments = (
-        position,
-        velocity,
-        [0.0],
-        [15.0],
-        goal,
-        position,
-        body_position,
-        body_velocity,
-        radius,
-        mask,
+    observation = Observation(
+        position=position,
+        velocity=np.array([[15.0, 0.0]]),
+        goal=np.array([[2000.0, 0.0]]),
+        path_start=position,
+        body_position=np.array([[[0.0, 0.0], [100.0, 5.0]]]),
+        body_velocity=np.array([[[15.0, 0.0], [8.0, 0.0]]]),
+        body_radius=np.array([[30.0, 10.0]]),
+        body_mask=np.array([[False, True]]),
     )
-    force, course_cmd = guidance_commands(
-        position, velocity, goal, position, body_position, body_velocity, radius, mask, DEFAULT
-    )
-    pull = attractive_force(position, goal, position, DEFAULT)
-    confidence = turn_confidence(force, pull, 0.0, DEFAULT)
+    force, pull = DEFAULT.forces(observation)
+    np.testing.assert_allclose(pull, DEFAULT.attraction.force(position, [[2000.0, 0.0]], position))
+    confidence = DEFAULT.confidence.authority(force, pull, 0.0)
     assert 0.0 < float(confidence[0]) < 1.0
+    course_cmd = course_command(force, [0.0])
     # a history in which the force swung: its low-passed direction has averaged out
-    swinging = replace(initial_guidance_memory(1), force_east=[0.0], force_north=[0.0])
-    suppressed, memory = guidance_step(*arguments, DEFAULT, swinging, 0.05)
-    full, _ = guidance_step(*arguments, replace(DEFAULT, force_confidence=0.0), swinging, 0.05)
-    assert 0.0 < abs(float(suppressed[0])) < abs(float(full[0]))
-    assert np.sign(suppressed[0]) == np.sign(full[0]) == np.sign(course_cmd[0])
+    swinging = ForceDirection(np.array([0.0]), np.array([0.0]))
+    suppressed, memory = DEFAULT.command(observation, swinging, 0.05)
+    trusting = with_changes(DEFAULT, {"force_confidence": 0.0})
+    full, _ = trusting.command(observation, swinging, 0.05)
+    assert 0.0 < float(suppressed.authority[0]) < 1.0 == float(full.authority[0])
+    np.testing.assert_array_equal(suppressed.course, course_cmd)
+    np.testing.assert_array_equal(full.course, course_cmd)
+    # the vehicle's autopilot turns less on the weakened command, the same way
+    autopilot = HeadingAutopilot()
+    weak = autopilot.bank_command(suppressed.course, 0.0, 15.0, authority=suppressed.authority)
+    strong = autopilot.bank_command(full.course, 0.0, 15.0, authority=full.authority)
+    assert 0.0 < abs(float(weak[0])) < abs(float(strong[0]))
+    assert np.sign(weak[0]) == np.sign(strong[0]) == np.sign(course_cmd[0])
     assert float(memory.force_north[0]) < 0.0 < float(memory.force_east[0])
     # the first step (or a steady force) is trusted: the turn is not weakened
-    fresh, _ = guidance_step(*arguments, DEFAULT, initial_guidance_memory(1), 0.05)
-    assert float(fresh[0]) == pytest.approx(float(full[0]), rel=1e-12)
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    st.floats(-10.0, 10.0),
-    st.floats(-math.pi, math.pi),
-    st.floats(5.0, 40.0),
-    st.floats(0.0, 1.0),
-)
-# an error of pi less an ulp: once wrapped to -pi by rounding (the bank flipped sign)
-@example(0.0, -3.1415926535897927, 5.0, 0.0)
-def test_without_jitter_suppression_the_bank_command_is_the_paper_law(
-    course_cmd: float, course: float, speed: float, confidence: float
-) -> None:
-    paper = GuidanceParams(jitter_suppression=False)
-    error = math.remainder(course_cmd - course, 2.0 * math.pi)
-    if error >= math.pi:
-        error -= 2.0 * math.pi  # half a turn is resolved as a right turn (wrap_angle)
-    expected = max(-paper.max_bank, min(paper.max_bank, math.atan(speed * 0.8 * error / 9.80665)))
-    command = bank_command(course_cmd, course, speed, paper, confidence=confidence)
-    assert float(command) == pytest.approx(expected, abs=1e-12)
+    fresh, _ = DEFAULT.command(observation, DEFAULT.initial_memory((1,)), 0.05)
+    assert float(fresh.authority[0]) == 1.0
+    np.testing.assert_array_equal(fresh.course, full.course)
 
 
 @pytest.mark.parametrize(
-    "overrides",
+    ("stage", "overrides"),
     [
-        {"course_dead_zone": -0.1},
-        {"course_dead_zone": 2.0},
-        {"force_confidence": -1.0},
-        {"bank_dead_zone": -0.01},
-        {"bank_dead_zone": 0.7},
-        {"max_bank": math.radians(1.0)},
-        {"direction_filter_time": 0.0},
-        {"steady_direction": 1.5},
+        (TurnConfidence, {"force_confidence": -1.0}),
+        (TurnConfidence, {"direction_filter_time": 0.0}),
+        (TurnConfidence, {"steady_direction": 1.5}),
+        (Attraction, {"course_at_infinity": 2.0}),
+        (Attraction, {"k_path": 0.0}),
     ],
 )
-def test_jitter_suppression_parameters_are_validated(overrides: dict[str, float]) -> None:
-    with pytest.raises(ValueError):
-        GuidanceParams(**overrides)
+def test_stage_parameters_are_validated(stage: type, overrides: dict[str, float]) -> None:
+    (name,) = overrides
+    with pytest.raises(FieldError, match=name) as caught:
+        stage(**overrides)
+    assert caught.value.field == name
 
 
-def test_a_tiny_bank_limit_is_fine_without_jitter_suppression() -> None:
-    params = GuidanceParams(max_bank=math.radians(1.0), jitter_suppression=False)
-    assert params.max_bank == pytest.approx(math.radians(1.0))
-
-
-def test_bank_command_filter_is_the_exact_first_order_lag_of_a_held_command() -> None:
-    params = GuidanceParams(command_filter_time=0.4)
-    memory = initial_guidance_memory(2)
-    first, memory = filter_bank_command([0.2, -0.3], memory, params, 0.05)
-    np.testing.assert_array_equal(first, [0.2, -0.3])  # no start-up transient
-    held = first
-    for _ in range(20):
-        held, memory = filter_bank_command([0.5, 0.5], memory, params, 0.05)
-    expected = 0.5 + (np.array([0.2, -0.3]) - 0.5) * math.exp(-20 * 0.05 / 0.4)
-    np.testing.assert_allclose(held, expected, rtol=1e-12)
-    off, _ = filter_bank_command(
-        [0.5, 0.5], memory, GuidanceParams(jitter_suppression=False), 0.05
-    )
-    np.testing.assert_array_equal(off, [0.5, 0.5])
-
-
-def test_bank_command_follows_the_heading_law_below_saturation() -> None:
-    error = math.radians(5.0)
-    expected = math.atan(15.0 * DEFAULT.heading_gain * error / 9.80665)
-    paper = GuidanceParams(jitter_suppression=False)
-    assert float(bank_command(error, 0.0, 15.0, paper)) == pytest.approx(expected)
-    shrunk = math.atan(15.0 * DEFAULT.heading_gain * (error - DEFAULT.course_dead_zone) / 9.80665)
-    suppressed = float(bank_command(error, 0.0, 15.0, DEFAULT))
-    stretch = DEFAULT.max_bank / (DEFAULT.max_bank - DEFAULT.bank_dead_zone)
-    assert suppressed == pytest.approx((shrunk - DEFAULT.bank_dead_zone) * stretch)
-
-
-def test_bank_command_wraps_the_course_error() -> None:
-    # 350 degrees to the left is 10 degrees to the right
-    command = bank_command(math.radians(350.0), 0.0, 15.0, DEFAULT)
-    assert float(command) < 0.0
+# --- course command and the head-on tie-break -------------------------------------------
 
 
 def test_course_command_keeps_the_course_when_the_net_force_is_zero() -> None:
@@ -385,25 +220,38 @@ def test_right_of_way_leaves_receding_or_distant_geometry_alone() -> None:
 def test_right_of_way_pushes_two_head_on_uavs_to_opposite_sides() -> None:
     first, second = np.array([0.0, 0.0]), np.array([400.0, 0.0])
     first_velocity, second_velocity = np.array([15.0, 0.0]), np.array([-15.0, 0.0])
-    params = replace(DEFAULT, method="cauchy")
-    force_on_first = repulsive_force(
-        (first - second)[None], (first_velocity - second_velocity)[None], [30.0], [True], params
+    repulsion = CauchyRepulsion()
+    force_on_first = repulsion.force(
+        (first - second)[None], (first_velocity - second_velocity)[None], [30.0], [True]
     )
-    force_on_second = repulsive_force(
-        (second - first)[None], (second_velocity - first_velocity)[None], [30.0], [True], params
+    force_on_second = repulsion.force(
+        (second - first)[None], (second_velocity - first_velocity)[None], [30.0], [True]
     )
     # each is pushed to its own right: the eastbound one south, the westbound one north
     assert force_on_first[1] < 0.0 < force_on_second[1]
 
 
-def test_head_on_lone_uav_turns_right_and_passes_with_the_obstacle_on_its_left() -> None:
+def test_tie_break_band_is_zero_without_the_tie_break() -> None:
+    assert CauchyRepulsion(tie_break_band=0.2).band == 0.2
+    assert CauchyRepulsion(tie_break_band=0.2, head_on_tie_break=False).band == 0.0
+
+
+def _head_on(guidance: PotentialFieldLaw) -> Any:
     agent = AgentSpec(
-        id="uav", start=(0.0, 0.0), goal=(1000.0, 0.0), airspeed=15.0, protected_radius=30.0
+        id="uav",
+        start=(0.0, 0.0),
+        goal=(1000.0, 0.0),
+        airspeed=15.0,
+        protected_radius=30.0,
+        guidance=guidance,
     )
     obstacle = ObstacleSpec(id="tower", position=(500.0, 0.0), protected_radius=30.0)
-    trajectory = simulate(
-        Scenario(name="h", duration=150.0, agents=(agent,), obstacles=(obstacle,))
-    )
+    scenario = Scenario(name="h", duration=100.0, agents=(agent,), obstacles=(obstacle,))
+    return simulate(scenario, engine="numpy")
+
+
+def test_head_on_lone_uav_turns_right_and_passes_with_the_obstacle_on_its_left() -> None:
+    trajectory = _head_on(DEFAULT)
     passing = np.argmin(np.abs(trajectory.position[:, 0, 0] - 500.0))
     assert trajectory.position[passing, 0, 1] < -30.0
     assert trajectory.reached[0]
@@ -411,19 +259,7 @@ def test_head_on_lone_uav_turns_right_and_passes_with_the_obstacle_on_its_left()
 
 def test_head_on_without_tie_break_flies_into_the_obstacle() -> None:
     # the paper's field alone (the near boost holds this UAV 32 m off, but head-on still)
-    params = GuidanceParams(head_on_tie_break=False, near_boost=0.0)
-    agent = AgentSpec(
-        id="uav",
-        start=(0.0, 0.0),
-        goal=(1000.0, 0.0),
-        airspeed=15.0,
-        protected_radius=30.0,
-        guidance=params,
-    )
-    obstacle = ObstacleSpec(id="tower", position=(500.0, 0.0), protected_radius=30.0)
-    trajectory = simulate(
-        Scenario(name="h", duration=150.0, agents=(agent,), obstacles=(obstacle,))
-    )
+    trajectory = _head_on(build_law("cauchy", {"head_on_tie_break": False, "near_boost": 0.0}))
     distance = np.hypot(*(trajectory.position[:, 0] - [500.0, 0.0]).T)
     assert distance.min() < 30.0
 
@@ -437,11 +273,14 @@ def test_two_head_on_uavs_both_turn_right() -> None:
             id="west", start=(1000.0, 0.0), goal=(0.0, 0.0), airspeed=15.0, protected_radius=30.0
         ),
     )
-    trajectory = simulate(Scenario(name="h", duration=150.0, agents=agents))
+    trajectory = simulate(Scenario(name="h", duration=100.0, agents=agents), engine="numpy")
     middle = np.argmin(np.abs(trajectory.position[:, 0, 0] - trajectory.position[:, 1, 0]))
     assert trajectory.position[middle, 0, 1] < 0.0 < trajectory.position[middle, 1, 1]
     gap = np.hypot(*(trajectory.position[:, 0] - trajectory.position[:, 1]).T)
     assert gap.min() > 30.0
+
+
+# --- invariants of the whole law --------------------------------------------------------
 
 
 @settings(max_examples=60, deadline=None)
@@ -455,13 +294,14 @@ def test_rotating_and_translating_the_scene_rotates_the_commands(
 ) -> None:
     scene = _scene(np.random.default_rng(seed))
     matrix = _rotation(angle)
-    force, course = guidance_commands(**scene, params=DEFAULT)
-    moved_force, moved_course = guidance_commands(
-        **_transformed(scene, matrix, np.array(shift)), params=DEFAULT
-    )
+    moved_scene = _transformed(scene, matrix, np.array(shift))
+    force, _ = DEFAULT.forces(scene)
+    moved_force, _ = DEFAULT.forces(moved_scene)
     scale = np.max(np.abs(force)) + 1.0
     np.testing.assert_allclose(moved_force, force @ matrix.T, rtol=0, atol=1e-7 * scale)
-    difference = np.angle(np.exp(1j * (moved_course - course - angle)))
+    difference = np.angle(
+        np.exp(1j * (_course(DEFAULT, moved_scene) - _course(DEFAULT, scene) - angle))
+    )
     strong = np.hypot(*force.T) > 1e-6
     assert np.all(np.abs(difference[strong]) < 1e-6)
 
@@ -469,11 +309,11 @@ def test_rotating_and_translating_the_scene_rotates_the_commands(
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_mirroring_the_scene_mirrors_the_commands_without_the_tie_break(seed: int) -> None:
-    params = GuidanceParams(head_on_tie_break=False)
+    law = build_law("cauchy", {"head_on_tie_break": False})
     scene = _scene(np.random.default_rng(seed))
     mirror = np.diag([1.0, -1.0])
-    force, _ = guidance_commands(**scene, params=params)
-    mirrored, _ = guidance_commands(**_transformed(scene, mirror, np.zeros(2)), params=params)
+    force, _ = law.forces(scene)
+    mirrored, _ = law.forces(_transformed(scene, mirror, np.zeros(2)))
     np.testing.assert_allclose(
         mirrored, force @ mirror, rtol=0, atol=1e-9 * (np.max(np.abs(force)) + 1)
     )
@@ -481,41 +321,58 @@ def test_mirroring_the_scene_mirrors_the_commands_without_the_tie_break(seed: in
 
 def test_the_tie_break_is_chiral_so_mirroring_an_exact_head_on_does_not_mirror() -> None:
     rel_pos, rel_vel = np.array([[-200.0, 0.0]]), np.array([[15.0, 0.0]])
-    force = repulsive_force(rel_pos, rel_vel, [30.0], [True], DEFAULT)
-    mirrored = repulsive_force(rel_pos * [1, -1], rel_vel * [1, -1], [30.0], [True], DEFAULT)
+    repulsion = CauchyRepulsion()
+    force = repulsion.force(rel_pos, rel_vel, [30.0], [True])
+    mirrored = repulsion.force(rel_pos * [1, -1], rel_vel * [1, -1], [30.0], [True])
     # both pushed to the right of the motion: the same side, not mirrored
     assert force[1] < 0 and mirrored[1] < 0
+
+
+def test_net_force_is_the_attraction_plus_the_summed_repulsion() -> None:
+    scene = _scene(np.random.default_rng(7))
+    force, pull = DEFAULT.forces(scene)
+    rel_pos = scene.position[:, None, :] - scene.body_position
+    rel_vel = scene.velocity[:, None, :] - scene.body_velocity
+    radius = np.broadcast_to(scene.body_radius, rel_pos.shape[:-1])
+    push = DEFAULT.repulsion.force(rel_pos, rel_vel, radius, scene.body_mask)
+    np.testing.assert_allclose(
+        pull, DEFAULT.attraction.force(scene.position, scene.goal, scene.path_start)
+    )
+    np.testing.assert_allclose(force, pull + push, rtol=1e-14)
+    assert np.all(np.hypot(*push.T) > 0.0)
+
+
+# --- the repulsion stages ---------------------------------------------------------------
 
 
 def test_repulsion_of_large_bodies_is_scaled_by_the_reference_radius() -> None:
     rel_pos, rel_vel = np.array([[-150.0, 20.0]]), np.array([[15.0, 0.0]])
     raw = cauchy_force(rel_pos, rel_vel, 60.0)[0]
     # the scaling alone: without the near boost, whose reach covers this distance
-    plain = replace(DEFAULT, head_on_tie_break=False, near_boost=0.0)
-    scaled = repulsive_force(rel_pos, rel_vel, [60.0], [True], plain)
-    unscaled = repulsive_force(
-        rel_pos, rel_vel, [60.0], [True], replace(plain, reference_radius=0.0)
-    )
+    plain = CauchyRepulsion(head_on_tie_break=False, near_boost=0.0)
+    scaled = plain.force(rel_pos, rel_vel, [60.0], [True])
+    unscaled = replace(plain, reference_radius=0.0).force(rel_pos, rel_vel, [60.0], [True])
     np.testing.assert_allclose(scaled, 2.0 * raw)
     np.testing.assert_allclose(unscaled, raw)
-    small = repulsive_force(rel_pos, rel_vel, [20.0], [True], plain)
+    small = plain.force(rel_pos, rel_vel, [20.0], [True])
     np.testing.assert_allclose(small, cauchy_force(rel_pos, rel_vel, 20.0)[0])
 
 
 def test_masked_bodies_and_method_none_exert_no_force() -> None:
     rel_pos, rel_vel = np.array([[-50.0, 5.0]]), np.array([[15.0, 0.0]])
+    assert np.any(CauchyRepulsion().force(rel_pos, rel_vel, [30.0], [True]) != 0.0)
     np.testing.assert_array_equal(
-        repulsive_force(rel_pos, rel_vel, [30.0], [False], DEFAULT), [0.0, 0.0]
+        CauchyRepulsion().force(rel_pos, rel_vel, [30.0], [False]), [0.0, 0.0]
     )
-    none = replace(DEFAULT, method="none")
     np.testing.assert_array_equal(
-        repulsive_force(rel_pos, rel_vel, [30.0], [True], none), [0.0, 0.0]
+        NoRepulsion().force(rel_pos, rel_vel, [30.0], [True]), [0.0, 0.0]
     )
+    assert isinstance(build_law("none").repulsion, NoRepulsion)
 
 
 def test_near_boost_multiplies_the_repulsion_near_a_body_and_nothing_beyond() -> None:
-    boosted = replace(DEFAULT, near_boost=4.0, near_reach=2.0)
-    plain = replace(DEFAULT, near_boost=0.0)
+    boosted = CauchyRepulsion(near_boost=4.0, near_reach=2.0)
+    plain = CauchyRepulsion(near_boost=0.0)
     rng = np.random.default_rng(11)
     distance = np.array([0.5, 1.0, 1.5, 1.99, 2.01, 2.5, 10.0]) * 30.0
     bearing = rng.uniform(-np.pi, np.pi, distance.size)
@@ -524,13 +381,9 @@ def test_near_boost_multiplies_the_repulsion_near_a_body_and_nothing_beyond() ->
     ones = np.ones(distance.size, dtype=bool)
     radius = np.full(distance.size, 30.0)
     # one body for each UAV: the pair axis of length 1
-    with_boost = repulsive_force(
-        rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None], boosted
-    )
-    without = repulsive_force(
-        rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None], plain
-    )
-    lift = near_lift(rel_pos, radius, boosted)
+    with_boost = boosted.force(rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None])
+    without = plain.force(rel_pos[:, None], rel_vel[:, None], radius[:, None], ones[:, None])
+    lift = near_lift(rel_pos, radius, boosted.near_boost, boosted.near_reach)
     # within b the full factor, linear in the squared distance to 1 at near_reach b
     np.testing.assert_allclose(lift[:2], 5.0)
     np.testing.assert_allclose(lift[2], 1.0 + 4.0 * (4.0 - 2.25) / 3.0)
@@ -540,86 +393,311 @@ def test_near_boost_multiplies_the_repulsion_near_a_body_and_nothing_beyond() ->
     np.testing.assert_array_equal(with_boost[4:], without[4:])
     # the factor depends on the distance alone: the pair force stays odd
     np.testing.assert_allclose(
-        repulsive_force(-rel_pos, -rel_vel, radius, ones, boosted),
-        -repulsive_force(rel_pos, rel_vel, radius, ones, boosted),
+        boosted.force(-rel_pos, -rel_vel, radius, ones),
+        -boosted.force(rel_pos, rel_vel, radius, ones),
         rtol=1e-13,
         atol=1e-15,
     )
-    # no boost, and the Khatib method, leave the factor at 1
-    np.testing.assert_array_equal(near_lift(rel_pos, radius, plain), 1.0)
-    khatib = replace(boosted, method="khatib")
+    # no boost leaves the factor at 1
+    np.testing.assert_array_equal(near_lift(rel_pos, radius, plain.near_boost, 2.0), 1.0)
+    # the Khatib law has no near boost: switching a boosted law to it drops the boost
+    with pytest.raises(ValueError, match="near_boost"):
+        build_law("khatib", {"near_boost": 4.0})
+    khatib = with_changes(build_law("cauchy", {"near_boost": 4.0}), {"method": "khatib"})
     np.testing.assert_array_equal(
-        repulsive_force(rel_pos, rel_vel, radius, ones, khatib),
-        repulsive_force(rel_pos, rel_vel, radius, ones, replace(khatib, near_boost=0.0)),
+        khatib.repulsion.force(rel_pos, rel_vel, radius, ones),
+        KhatibRepulsion().force(rel_pos, rel_vel, radius, ones),
     )
 
 
 def test_khatib_method_repels_only_within_its_influence_distance() -> None:
-    params = replace(DEFAULT, method="khatib")
-    near = repulsive_force(
-        np.array([[-50.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True], params
-    )
-    far = repulsive_force(
-        np.array([[-95.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True], params
-    )
+    repulsion = KhatibRepulsion()
+    near = repulsion.force(np.array([[-50.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True])
+    far = repulsion.force(np.array([[-95.0, 0.0]]), np.array([[15.0, 0.0]]), [30.0], [True])
     assert near[0] < 0.0
     np.testing.assert_array_equal(far, [0.0, 0.0])
 
 
 def test_guidance_is_finite_for_coincident_bodies_and_zero_relative_velocity() -> None:
-    scene = {
-        "position": np.array([[0.0, 0.0], [0.0, 0.0]]),
-        "velocity": np.array([[15.0, 0.0], [15.0, 0.0]]),
-        "goal": np.array([[0.0, 0.0], [100.0, 0.0]]),
-        "path_start": np.array([[0.0, 0.0], [0.0, 0.0]]),
-        "body_position": np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]),
-        "body_velocity": np.array([[15.0, 0.0], [15.0, 0.0], [0.0, 0.0]]),
-        "body_radius": np.array([30.0, 30.0, 10.0]),
-        "body_mask": np.array([[False, True, True], [True, False, True]]),
-    }
-    for method in ("cauchy", "khatib", "none"):
-        for attraction in ("bounded", "linear", "path"):
-            params = GuidanceParams(method=method, attraction=attraction)
-            force, course = guidance_commands(**scene, params=params)
-            assert np.all(np.isfinite(force)) and np.all(np.isfinite(course))
+    scene = Observation(
+        position=np.array([[0.0, 0.0], [0.0, 0.0]]),
+        velocity=np.array([[15.0, 0.0], [15.0, 0.0]]),
+        goal=np.array([[0.0, 0.0], [100.0, 0.0]]),
+        path_start=np.array([[0.0, 0.0], [0.0, 0.0]]),
+        body_position=np.array([[[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]]),
+        body_velocity=np.array([[[15.0, 0.0], [15.0, 0.0], [0.0, 0.0]]]),
+        body_radius=np.array([[30.0, 30.0, 10.0]]),
+        body_mask=np.array([[False, True, True], [True, False, True]]),
+    )
+    for method in POTENTIAL_FIELDS:
+        for attraction in ATTRACTIONS:
+            law = build_law(method, {"attraction": attraction})
+            force, pull = law.forces(scene)
+            command, memory = law.command(scene, law.initial_memory((2,)), 0.05)
+            assert np.all(np.isfinite(force)) and np.all(np.isfinite(pull))
+            assert np.all(np.isfinite(command.course)) and np.all(np.isfinite(command.authority))
+            assert np.all(np.isfinite(memory.force_east)) and np.all(
+                np.isfinite(memory.force_north)
+            )
 
 
 @pytest.mark.parametrize(
-    ("field", "value"),
+    ("method", "field", "value"),
     [
-        ("method", "potential"),
-        ("form", "printed"),
-        ("attraction", "spring"),
-        ("k_att", 0.0),
-        ("max_attraction", -1.0),
-        ("gamma", float("nan")),
-        ("max_bank", math.radians(95.0)),
-        ("heading_gain", 0.0),
-        ("tie_break_band", -0.1),
-        ("khatib_influence", 1.0),
-        ("reference_radius", float("inf")),
-        ("near_boost", -1.0),
-        ("near_boost", float("nan")),
-        ("near_reach", 1.0),
-        ("near_reach", 11.0),
+        ("cauchy", "form", "printed"),
+        ("cauchy", "contours", "square"),
+        ("cauchy", "attraction", "spring"),
+        ("cauchy", "k_att", 0.0),
+        ("cauchy", "max_attraction", -1.0),
+        ("cauchy", "gamma", float("nan")),
+        ("cauchy", "tie_break_band", -0.1),
+        ("khatib", "khatib_influence", 1.0),
+        ("khatib", "khatib_gain", 0.0),
+        ("cauchy", "reference_radius", float("inf")),
+        ("cauchy", "near_boost", -1.0),
+        ("cauchy", "near_boost", float("nan")),
+        ("cauchy", "near_reach", 1.0),
+        ("cauchy", "near_reach", 11.0),
     ],
 )
-def test_guidance_params_reject_bad_values(field: str, value: object) -> None:
-    with pytest.raises(ValueError, match=field):
-        GuidanceParams(**{field: value})  # type: ignore[arg-type]
+def test_laws_reject_bad_values(method: str, field: str, value: object) -> None:
+    with pytest.raises(FieldError, match=field) as caught:
+        build_law(method, {field: value})
+    assert caught.value.field == field
 
 
 def test_path_attraction_steers_back_onto_the_desired_line() -> None:
-    params = GuidanceParams(attraction="path", method="none")
-    scene = {
-        "position": np.array([[300.0, 80.0]]),
-        "velocity": np.array([[15.0, 0.0]]),
-        "goal": np.array([[1000.0, 0.0]]),
-        "path_start": np.array([[0.0, 0.0]]),
-        "body_position": np.zeros((1, 2)),
-        "body_velocity": np.zeros((1, 2)),
-        "body_radius": np.ones(1),
-        "body_mask": np.zeros((1, 1), dtype=bool),
-    }
-    _, course = guidance_commands(**scene, params=params)
+    law = build_law("none", {"attraction": "path"})
+    scene = Observation(
+        position=np.array([[300.0, 80.0]]),
+        velocity=np.array([[15.0, 0.0]]),
+        goal=np.array([[1000.0, 0.0]]),
+        path_start=np.array([[0.0, 0.0]]),
+        body_position=np.zeros((1, 1, 2)),
+        body_velocity=np.zeros((1, 1, 2)),
+        body_radius=np.ones((1, 1)),
+        body_mask=np.zeros((1, 1), dtype=bool),
+    )
+    course = _course(law, scene)
     assert -math.pi / 2 < course[0] < 0.0
+
+
+# --- the conformance check --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", sorted(LAWS))
+def test_every_registered_law_passes_the_conformance_check(method: str) -> None:
+    law = build_law(method)
+    assert isinstance(law, GuidanceLaw)
+    check_guidance_law(law)
+
+
+@pytest.mark.parametrize(
+    ("method", "values"),
+    [
+        ("cauchy", {"attraction": "path"}),
+        ("cauchy", {"attraction": "linear", "contours": "circular"}),
+        ("cauchy", {"contours": "circular-major", "jitter_suppression": False}),
+        ("khatib", {"attraction": "path"}),
+    ],
+)
+def test_law_variants_pass_the_conformance_check(method: str, values: dict[str, Any]) -> None:
+    check_guidance_law(build_law(method, values), seed=3)
+
+
+def test_the_paper_force_form_passes_the_check_but_is_not_equivariant() -> None:
+    paper = build_law("cauchy", {"form": "paper"})
+    check_guidance_law(paper, equivariant=False)
+    with pytest.raises(AssertionError, match="rotating the scene"):
+        check_guidance_law(paper)
+
+
+@dataclass(frozen=True)
+class _NaNCourse:
+    """Commands NaN courses where a UAV is west of its goal."""
+
+    law: PotentialFieldLaw = field(default_factory=build_law)
+    name: str = "nan-course"
+
+    def initial_memory(self, shape: tuple[int, ...]) -> ForceDirection:
+        return self.law.initial_memory(shape)
+
+    def command(
+        self, observation: Observation, memory: ForceDirection, dt: float
+    ) -> tuple[GuidanceCommand, ForceDirection]:
+        command, memory = self.law.command(observation, memory, dt)
+        west = observation.position[..., 0] < observation.goal[..., 0]
+        return command._replace(course=np.where(west, np.nan, command.course)), memory
+
+
+@dataclass(frozen=True)
+class _FollowsTheFirst(_NaNCourse):
+    """Commands every UAV of a batch the course of the first: ignores its batch axis."""
+
+    name: str = "follows-the-first"
+
+    def command(
+        self, observation: Observation, memory: ForceDirection, dt: float
+    ) -> tuple[GuidanceCommand, ForceDirection]:
+        command, memory = self.law.command(observation, memory, dt)
+        first = np.asarray(command.course).reshape(-1)[0]
+        return command._replace(course=np.full_like(command.course, first)), memory
+
+
+@dataclass(frozen=True)
+class _WideMemory(_NaNCourse):
+    """Keeps a memory with an extra axis."""
+
+    name: str = "wide-memory"
+
+    def initial_memory(self, shape: tuple[int, ...]) -> ForceDirection:
+        return ForceDirection.empty((*shape, 2))
+
+
+@dataclass(frozen=True)
+class _ShrinkingMemory(_NaNCourse):
+    """Starts with a memory of the batch shape, but returns a scalar one."""
+
+    name: str = "shrinking-memory"
+
+    def command(
+        self, observation: Observation, memory: ForceDirection, dt: float
+    ) -> tuple[GuidanceCommand, ForceDirection]:
+        command, _ = self.law.command(observation, memory, dt)
+        return command, ForceDirection(np.array(0.0), np.array(0.0))
+
+
+@dataclass(frozen=True)
+class _OverfullAuthority(_NaNCourse):
+    """Claims more than full authority."""
+
+    name: str = "overfull-authority"
+
+    def command(
+        self, observation: Observation, memory: ForceDirection, dt: float
+    ) -> tuple[GuidanceCommand, ForceDirection]:
+        command, memory = self.law.command(observation, memory, dt)
+        return command._replace(authority=command.authority + 0.5), memory
+
+
+@dataclass(frozen=True)
+class _FixedCourse(_NaNCourse):
+    """Always flies north: a course tied to the frame, not to the scene."""
+
+    name: str = "always-north"
+
+    def command(
+        self, observation: Observation, memory: ForceDirection, dt: float
+    ) -> tuple[GuidanceCommand, ForceDirection]:
+        command, memory = self.law.command(observation, memory, dt)
+        return command._replace(course=np.full_like(command.course, 0.5 * math.pi)), memory
+
+
+@pytest.mark.parametrize(
+    ("law", "message"),
+    [
+        (_NaNCourse(), "course not finite"),
+        (_FollowsTheFirst(), "commanded differently alone"),
+        (_WideMemory(), "initial memory of shape"),
+        (_ShrinkingMemory(), "memory of shape"),
+        (_OverfullAuthority(), r"authority outside \[0, 1\]"),
+        (_FixedCourse(), "does not rotate the course"),
+    ],
+    ids=lambda item: item if isinstance(item, str) else item.name,
+)
+def test_a_broken_law_fails_the_conformance_check(law: Any, message: str) -> None:
+    with pytest.raises(AssertionError, match=message):
+        check_guidance_law(law)
+
+
+def test_a_frame_bound_law_passes_the_check_without_equivariance() -> None:
+    # the check's equivariance is what catches the law above, nothing else
+    check_guidance_law(_FixedCourse(), equivariant=False)
+
+
+# --- the registry -----------------------------------------------------------------------
+
+
+def test_the_registry_lists_the_laws_with_the_default_first() -> None:
+    assert METHODS == tuple(LAWS) == ("cauchy", "khatib", "none")
+    assert METHODS[0] == DEFAULT_METHOD
+    assert build_law() == build_law(DEFAULT_METHOD) == PotentialFieldLaw()
+    for method in METHODS:
+        law = build_law(method)
+        assert law.name == method == law_entry(method).name
+
+
+@pytest.mark.parametrize(
+    ("method", "values", "message"),
+    [
+        ("potential", None, "method must be one of"),
+        ("cauchy", {"khatib_gain": 3.0}, "khatib_gain"),
+        ("khatib", {"k_rep0": 20.0}, "k_rep0"),
+        ("none", {"form": "paper"}, "form"),
+        # the heading-to-bank stage is the vehicle's now, not the law's
+        ("cauchy", {"max_bank": 0.5}, "max_bank"),
+        ("cauchy", {"max_bank_deg": 30.0}, "max_bank_deg"),
+    ],
+)
+def test_build_law_rejects_an_unknown_method_or_parameter(
+    method: str, values: dict[str, Any] | None, message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        build_law(method, values)
+
+
+def test_build_law_hands_each_stage_its_own_values() -> None:
+    law = build_law(
+        "cauchy",
+        {"form": "paper", "k_rep0": 20.0, "k_att": 0.01, "jitter_suppression": False},
+    )
+    assert law.repulsion == CauchyRepulsion(form="paper", k_rep0=20.0)
+    assert law.attraction == Attraction(k_att=0.01)
+    assert law.confidence == TurnConfidence(jitter_suppression=False)
+
+
+def test_with_changes_to_khatib_keeps_the_attraction_and_shared_parameters() -> None:
+    cauchy = build_law(
+        "cauchy",
+        {
+            "attraction": "linear",
+            "k_att": 0.01,
+            "max_attraction": 2.0,
+            "course_at_infinity": 1.0,
+            "k_path": 0.05,
+            "reference_radius": 40.0,
+            "force_confidence": 0.4,
+            "k_rep0": 20.0,
+        },
+    )
+    khatib = with_changes(cauchy, {"method": "khatib", "khatib_gain": 5.0})
+    assert khatib.name == "khatib"
+    assert khatib.attraction == cauchy.attraction
+    assert khatib.confidence == cauchy.confidence
+    assert khatib.repulsion == KhatibRepulsion(khatib_gain=5.0, reference_radius=40.0)
+    # and back: the Cauchy-only parameters are gone, the rest kept
+    back = with_changes(khatib, {"method": "cauchy"})
+    assert back.attraction == cauchy.attraction
+    assert back.repulsion == CauchyRepulsion(reference_radius=40.0)
+    # a change of the same law
+    assert with_changes(cauchy, {"k_att": 0.02}).attraction.k_att == 0.02
+    with pytest.raises(ValueError, match="k_rep0"):
+        with_changes(cauchy, {"method": "khatib", "k_rep0": 10.0})
+
+
+@pytest.mark.parametrize(
+    ("method", "values"),
+    [
+        ("cauchy", {}),
+        ("cauchy", {"form": "paper", "contours": "circular", "near_boost": 0.0, "k_att": 0.01}),
+        ("khatib", {"khatib_influence": 2.0, "attraction": "path"}),
+        ("none", {"max_attraction": 3.0, "steady_direction": 1.0}),
+    ],
+)
+def test_law_values_round_trip_through_build_law(method: str, values: dict[str, Any]) -> None:
+    law = build_law(method, values)
+    flat = law_values(law)
+    assert set(flat) == set(law_entry(method).field_names())
+    assert {key: flat[key] for key in values} == values
+    assert build_law(method, flat) == law
+    assert "method" not in flat

@@ -14,28 +14,27 @@ import wingfield
 
 PACKAGE_ROOT = Path(wingfield.__file__).resolve().parent
 
-#: Rank of each top-level component of the package: a module may import its own rank or lower.
-#: fields -> guidance -> models -> sim -> metrics -> campaign -> io/viz -> cli, inner never
-#: imports outer.
+#: Rank of each top-level component of the package, every one on its own: a module may
+#: import its own component or one of lower rank, never an outer one (design.md,
+#: "Architecture"). ``kernels`` lies below ``sim``, and ``io`` below ``viz``.
 RANKS = {
-    "angles": 0,
-    "_validation": 0,
-    "_atomic": 0,  # atomic file writes, for every layer that writes results
-    "fields": 0,
-    "guidance": 1,
-    "models": 2,
-    "kernels": 3,  # compiled versions of fields, guidance and the model step
-    "sim": 3,
-    "metrics": 4,
-    "campaign": 5,
-    "analysis": 5,  # the measurements behind the reproduction report
-    "io": 6,
-    "viz": 6,
-    "scenarios": 6,  # data: the built-in scenario files that io reads
-    "bench": 7,
-    "commands": 7,  # the subcommands that cli.py registers
-    "reproduce": 7,  # wingfield reproduce: figures and the reproduction report
-    "cli": 7,
+    "scenarios": -1,  # data: the built-in scenario files, which io reads as resources
+    "validation": 0,  # the declared constraints of every parameter class
+    "geometry": 1,  # vectors, angles, the geometry of one step
+    "atomic": 2,  # atomic file writes, for every layer that writes results
+    "fields": 3,
+    "guidance": 4,
+    "models": 5,
+    "kernels": 6,  # the compiled twins of fields, guidance, models and the step
+    "sim": 7,
+    "metrics": 8,
+    "campaign": 9,
+    "io": 10,
+    "viz": 11,
+    "reports": 12,  # the reproduction and campaign reports: applications on the library
+    "bench": 13,
+    "commands": 14,  # the subcommands that cli.py registers
+    "cli": 15,
 }
 HEAVY = ("matplotlib", "scipy", "tqdm", "numba", "pyarrow", "dask", "distributed")
 
@@ -124,7 +123,7 @@ SOURCES = sorted(PACKAGE_ROOT.rglob("*.py"))
 def test_every_module_is_found_and_belongs_to_a_ranked_component() -> None:
     names = {module_name(path) for path in SOURCES}
     # a few modules that must be there, so that a wrong root cannot make the test vacuous
-    assert {"wingfield.cli", "wingfield.metrics", "wingfield.sim.simulate"} <= names
+    assert {"wingfield.cli", "wingfield.metrics.scenario", "wingfield.sim.simulate"} <= names
     unranked = sorted(
         name for name in names if component(name) is not None and component(name) not in RANKS
     )
@@ -132,12 +131,13 @@ def test_every_module_is_found_and_belongs_to_a_ranked_component() -> None:
 
 
 def test_import_scanner_sees_imports_inside_functions() -> None:
-    imports = {module for _, module in runtime_imports(PACKAGE_ROOT / "cli.py")}
-    # cli imports the other layers inside its handlers only
-    assert {component(module) for module in imports} >= {"io", "sim", "viz", "metrics"}
-    assert {"wingfield.io.results", "wingfield.io.atomic"} <= imports
+    imports = {module for _, module in runtime_imports(PACKAGE_ROOT / "commands" / "common.py")}
+    # the commands import the other layers inside their handlers only
+    assert {component(module) for module in imports} >= {"io", "sim", "viz"}
+    assert {"wingfield.io.results", "wingfield.atomic"} <= imports
     # ``from wingfield import __version__`` is the package itself, exempt
-    assert "wingfield" in imports
+    cli_imports = {module for _, module in runtime_imports(PACKAGE_ROOT / "cli.py")}
+    assert "wingfield" in cli_imports
 
 
 def test_import_scanner_resolves_relative_and_skips_type_checking_imports() -> None:
@@ -189,12 +189,14 @@ def test_module_imports_only_its_own_layer_or_inner_ones(path: Path) -> None:
     ("module", "source", "expected"),
     [
         ("wingfield.fields.cauchy", "def f():\n    from wingfield.guidance import X\n", 1),
-        ("wingfield.guidance", "from wingfield.models import FixedWingParams\n", 1),
+        ("wingfield.guidance", "from wingfield.models import CoordinatedTurn\n", 1),
         ("wingfield.sim.scenario", "import wingfield.metrics\n", 1),
         ("wingfield.metrics", "from wingfield.io.results import metrics_to_dict\n", 1),
         ("wingfield.viz.plots", "from wingfield import cli\n", 1),
-        ("wingfield.models.fixed_wing", "from wingfield.guidance import GuidanceParams\n", 0),
-        ("wingfield.io.results", "from wingfield.viz import save_figure\n", 0),
+        ("wingfield.models.fixed_wing", "from wingfield.guidance import build_law\n", 0),
+        ("wingfield.io.results", "from wingfield.viz import save_figure\n", 1),
+        ("wingfield.kernels.step", "from wingfield.sim import Scenario\n", 1),
+        ("wingfield.sim.compiled", "from wingfield.kernels.step import fly_steps\n", 0),
         ("wingfield.metrics", "from wingfield import __version__\n", 0),
     ],
 )
@@ -229,5 +231,103 @@ def test_importing_the_package_and_cli_stays_light(statement: str) -> None:
 
 def test_light_import_check_can_see_heavy_modules() -> None:
     # the probe itself must be able to fail: plotting does load matplotlib
-    loaded = _loaded_after("import wingfield.viz, wingfield.viz._mpl as m; m.require_matplotlib()")
+    loaded = _loaded_after(
+        "import wingfield.viz, wingfield.viz.backend as m; m.require_matplotlib()"
+    )
     assert "matplotlib" in loaded
+
+
+def test_every_layer_has_a_rank_of_its_own() -> None:
+    assert len(set(RANKS.values())) == len(RANKS)
+    assert RANKS["kernels"] < RANKS["sim"] and RANKS["io"] < RANKS["viz"]
+
+
+def _private_imports(source: str, module: str, *, package: bool = False) -> list[str]:
+    """Names starting with ``_`` that ``source`` imports from another wingfield module,
+    modules starting with ``_`` it imports, and ``_`` attributes it reads from a wingfield
+    module it imported."""
+    tree = ast.parse(source)
+    here = module.split(".")
+    parent = here if package else here[:-1]
+    found: list[str] = []
+    bound: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = parent[: len(parent) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != "wingfield":
+                continue
+            parts = target.split(".")
+            if any(part.startswith("_") and not part.startswith("__") for part in parts):
+                found.append(f"line {node.lineno}: from {target}")
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    found.append(f"line {node.lineno}: {target}.{alias.name}")
+                bound.add(alias.asname or alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "wingfield":
+                    bound.add((alias.asname or alias.name).split(".")[0])
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in bound
+            and node.attr.startswith("_")
+            and not node.attr.startswith("__")
+        ):
+            found.append(f"line {node.lineno}: {node.value.id}.{node.attr}")
+    return found
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: module_name(p))
+def test_module_imports_no_private_name_of_another_module(path: Path) -> None:
+    text = path.read_text(encoding="utf-8")
+    found = _private_imports(text, module_name(path), package=is_package(path))
+    assert not found, f"{module_name(path)} reaches into private names: {found}"
+
+
+def test_private_import_check_flags_private_names_modules_and_attributes() -> None:
+    module = "wingfield.io.campaign_file"
+    assert _private_imports("from wingfield.io.scenario_file import _read_file\n", module)
+    assert _private_imports("from wingfield.viz._backend import figure\n", module)
+    assert _private_imports(
+        "from wingfield.kernels import step\nx = step._parallel_step\n", module
+    )
+    assert not _private_imports("from wingfield.io.scenario_file import read_text_file\n", module)
+    assert not _private_imports("import numpy as np\nx = np._NoValue\n", module)
+
+
+#: The most parameters a function of the package may take (``self`` and ``cls`` aside).
+MAX_PARAMETERS = 12
+
+
+def _parameter_counts(source: str) -> list[tuple[int, str, int]]:
+    counts = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
+            arguments = node.args
+            names = [a.arg for a in arguments.posonlyargs + arguments.args + arguments.kwonlyargs]
+            names += [a.arg for a in (arguments.vararg, arguments.kwarg) if a is not None]
+            if names and names[0] in ("self", "cls"):
+                names = names[1:]
+            counts.append((len(names), getattr(node, "name", "<lambda>"), node.lineno))
+    return counts
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: module_name(p))
+def test_no_function_takes_more_than_twelve_parameters(path: Path) -> None:
+    long = [
+        f"{name} (line {line}): {count}"
+        for count, name, line in _parameter_counts(path.read_text(encoding="utf-8"))
+        if count > MAX_PARAMETERS
+    ]
+    assert not long, f"{module_name(path)}: functions with more than {MAX_PARAMETERS}: {long}"
+
+
+def test_parameter_count_sees_every_kind_of_parameter() -> None:
+    source = "def f(a, /, b, *c, d, e=1, **f):\n    pass\nclass K:\n    def m(self, x): pass\n"
+    assert sorted(count for count, _, _ in _parameter_counts(source)) == [1, 6]

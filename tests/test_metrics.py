@@ -11,20 +11,20 @@ import numpy as np
 import pytest
 from tables import read_csv
 
-from wingfield.guidance import GuidanceParams
-from wingfield.io.atomic import atomic_path, write_text_atomic
+from wingfield.atomic import atomic_path, write_text_atomic
+from wingfield.geometry import closest_approach
+from wingfield.guidance import build_law
 from wingfield.io.results import TRAJECTORY_COLUMNS, metrics_to_dict, write_trajectory
 from wingfield.metrics import (
     DEFAULT_REVERSAL_DEADBAND,
     agent_metrics,
-    bank_reversals,
+    count_reversals,
     pair_metrics,
     scenario_metrics,
 )
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, Trajectory, simulate
-from wingfield.sim.simulate import closest_point_on_segment
 
-STRAIGHT = GuidanceParams(method="none")
+STRAIGHT = build_law("none")
 SPEED = 15.0
 
 
@@ -68,7 +68,7 @@ def fly(
     return simulate(scenario)
 
 
-# --- closest_point_on_segment --------------------------------------------------------------
+# --- closest_approach --------------------------------------------------------------
 
 
 def test_closest_point_detects_bodies_that_swap_places_within_one_step() -> None:
@@ -76,7 +76,7 @@ def test_closest_point_detects_bodies_that_swap_places_within_one_step() -> None
     # 10 m apart at both ends of the step, yet the bodies meet half way.
     a_start, a_end = np.array([0.0, 0.0]), np.array([10.0, 0.0])
     b_start, b_end = np.array([10.0, 0.0]), np.array([0.0, 0.0])
-    distance, fraction = closest_point_on_segment(a_start - b_start, a_end - b_end)
+    distance, fraction = closest_approach(a_start - b_start, a_end - b_end)
     assert np.hypot(*(a_start - b_start)) == pytest.approx(10.0)
     assert np.hypot(*(a_end - b_end)) == pytest.approx(10.0)
     assert float(distance) == pytest.approx(0.0, abs=1e-12)
@@ -86,7 +86,7 @@ def test_closest_point_detects_bodies_that_swap_places_within_one_step() -> None
 def test_closest_point_with_zero_motion_is_the_start_distance_at_fraction_zero() -> None:
     start = np.array([[3.0, 4.0], [0.0, 0.0]])
     with np.errstate(all="raise"):
-        distance, fraction = closest_point_on_segment(start, start.copy())
+        distance, fraction = closest_approach(start, start.copy())
     np.testing.assert_allclose(distance, [5.0, 0.0])
     np.testing.assert_array_equal(fraction, [0.0, 0.0])
 
@@ -105,7 +105,7 @@ def test_closest_point_fraction_is_clipped_to_the_step(
     expected_distance: float,
     expected_fraction: float,
 ) -> None:
-    distance, fraction = closest_point_on_segment(np.array(start), np.array(end))
+    distance, fraction = closest_approach(np.array(start), np.array(end))
     assert float(distance) == pytest.approx(expected_distance)
     assert float(fraction) == pytest.approx(expected_fraction)
 
@@ -114,7 +114,7 @@ def test_closest_point_matches_dense_sampling_on_a_batch() -> None:
     rng = np.random.default_rng(7)
     start = rng.normal(scale=50.0, size=(3, 4, 2))
     end = rng.normal(scale=50.0, size=(3, 4, 2))
-    distance, fraction = closest_point_on_segment(start, end)
+    distance, fraction = closest_approach(start, end)
     assert distance.shape == fraction.shape == (3, 4)
     s = np.linspace(0.0, 1.0, 20001)
     points = start[..., None, :] + s[:, None] * (end - start)[..., None, :]
@@ -125,33 +125,33 @@ def test_closest_point_matches_dense_sampling_on_a_batch() -> None:
     np.testing.assert_allclose(np.hypot(at_fraction[..., 0], at_fraction[..., 1]), distance)
 
 
-# --- bank_reversals ------------------------------------------------------------------------
+# --- count_reversals ------------------------------------------------------------------------
 
 
-def test_bank_reversals_ignores_excursions_within_the_dead_band() -> None:
+def test_count_reversals_ignores_excursions_within_the_dead_band() -> None:
     command = np.radians([5.0, 0.4, -0.4, 0.0, -0.3, 4.0])
-    assert bank_reversals(command) == 0
+    assert count_reversals(command) == 0
     # the same excursion beyond the dead band is a reversal there and back
-    assert bank_reversals(np.radians([5.0, -0.6, 4.0])) == 2
+    assert count_reversals(np.radians([5.0, -0.6, 4.0])) == 2
 
 
-def test_bank_reversals_is_zero_for_a_constant_sign() -> None:
-    assert bank_reversals(np.radians([1.0, 10.0, 35.0, 0.6, 20.0])) == 0
-    assert bank_reversals(-np.radians([1.0, 10.0, 35.0, 0.6, 20.0])) == 0
-    assert bank_reversals(np.zeros(10)) == 0
+def test_count_reversals_is_zero_for_a_constant_sign() -> None:
+    assert count_reversals(np.radians([1.0, 10.0, 35.0, 0.6, 20.0])) == 0
+    assert count_reversals(-np.radians([1.0, 10.0, 35.0, 0.6, 20.0])) == 0
+    assert count_reversals(np.zeros(10)) == 0
 
 
-def test_bank_reversals_counts_every_alternation() -> None:
+def test_count_reversals_counts_every_alternation() -> None:
     command = np.radians([2.0, -2.0, 2.0, -2.0, 2.0])
-    assert bank_reversals(command) == 4
+    assert count_reversals(command) == 4
     # zeros in between keep the last sign, so they neither add nor hide a reversal
-    assert bank_reversals(np.radians([0.0, 2.0, 0.0, 0.0, -2.0, 0.0])) == 1
+    assert count_reversals(np.radians([0.0, 2.0, 0.0, 0.0, -2.0, 0.0])) == 1
 
 
-def test_bank_reversals_honours_a_custom_dead_band() -> None:
+def test_count_reversals_honours_a_custom_dead_band() -> None:
     command = np.array([0.2, -0.15, 0.2])
-    assert bank_reversals(command, deadband=0.1) == 2
-    assert bank_reversals(command, deadband=0.18) == 0
+    assert count_reversals(command, deadband=0.1) == 2
+    assert count_reversals(command, deadband=0.18) == 0
     assert math.degrees(DEFAULT_REVERSAL_DEADBAND) == pytest.approx(0.5)
 
 

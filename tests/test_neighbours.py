@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from wingfield.fields import cutoff
 from wingfield.fields.cauchy import cauchy_force
-from wingfield.guidance import GuidanceParams, repulsive_force
+from wingfield.guidance import CauchyRepulsion
 
 neighbours = pytest.importorskip("wingfield.kernels.neighbours")
-cutoff = pytest.importorskip("wingfield.kernels.cutoff")
 
 
 def _brute_force_pairs(points: np.ndarray, radius: float) -> np.ndarray:
@@ -52,19 +52,20 @@ def test_cell_grid_stays_small_for_widely_spread_points() -> None:
     x = np.array([0.0, 1e9, 0.0, 1e9])
     y = np.array([0.0, 0.0, 1e9, 1e9])
     include = np.ones(4, dtype=bool)
-    cell_start, order, _, _, size, columns, rows = neighbours.build_cell_grid(x, y, include, 1.0)
-    assert columns * rows <= 4 * 4 + 16
-    assert size >= 1.0
-    assert sorted(order.tolist()) == [0, 1, 2, 3]
-    assert cell_start[-1] == 4
+    grid = neighbours.build_cell_grid(x, y, include, 1.0)
+    assert grid.columns * grid.rows <= 4 * 4 + 16
+    assert grid.cell_size >= 1.0
+    assert sorted(grid.order.tolist()) == [0, 1, 2, 3]
+    assert grid.cell_start[-1] == 4
+    assert grid.cell_start.size == grid.columns * grid.rows + 1
 
 
 def test_cell_grid_leaves_out_excluded_points() -> None:
     x = np.array([0.0, 1.0, 2.0])
     include = np.array([True, False, True])
-    cell_start, order, *_ = neighbours.build_cell_grid(x, np.zeros(3), include, 5.0)
-    assert sorted(order.tolist()) == [0, 2]
-    assert cell_start[-1] == 2
+    grid = neighbours.build_cell_grid(x, np.zeros(3), include, 5.0)
+    assert sorted(grid.order.tolist()) == [0, 2]
+    assert grid.cell_start[-1] == 2
 
 
 @pytest.mark.parametrize(
@@ -99,11 +100,11 @@ def test_ignored_force_beyond_the_cutoff_is_below_the_bound(tolerance: float) ->
     speed, or none) and the guidance's tie-break and reference scaling; the force each one
     would have exerted, over that body's own peak, must not exceed the tolerance."""
     rng = np.random.default_rng(23)
-    params = GuidanceParams()
+    repulsion = CauchyRepulsion()
     count = 100_000
     b = rng.uniform(5.0, 150.0, count)
     radius = np.array(
-        [cutoff.cutoff_radius(value, tolerance=tolerance, tie_break_band=params.tie_break_band)
+        [cutoff.cutoff_radius(value, tolerance=tolerance, tie_break_band=repulsion.band)
          for value in b[:1]]
     )  # fmt: skip
     scale = radius[0] / b[0]
@@ -114,11 +115,11 @@ def test_ignored_force_beyond_the_cutoff_is_below_the_bound(tolerance: float) ->
     rel_vel = rng.normal(0.0, 30.0, (count, 2)) * rng.choice([0.0, 0.01, 1.0, 10.0], (count, 1))
     # closing head-on, inside the tie-break band: the case the band widens the cutoff for
     rel_vel[-1000:] = -rel_pos[-1000:] / distance[-1000:, None] * 15.0
-    force = repulsive_force(
-        rel_pos[:, None, :], rel_vel[:, None, :], b[:, None], np.ones((count, 1), bool), params
+    force = repulsion.force(
+        rel_pos[:, None, :], rel_vel[:, None, :], b[:, None], np.ones((count, 1), bool)
     )
-    body_scale = np.maximum(1.0, b / params.reference_radius)
-    peak = cutoff.peak_force(params.gamma) * params.k_rep0 / b * body_scale
+    body_scale = np.maximum(1.0, b / repulsion.reference_radius)
+    peak = cutoff.peak_force(repulsion.gamma) * repulsion.k_rep0 / b * body_scale
     ratio = np.hypot(force[:, 0], force[:, 1]) / peak
     assert ratio.max() <= tolerance
     # and the bound is not loose: just inside the cutoff some force is nearly that large
@@ -209,12 +210,10 @@ def test_neighbour_ranges_are_tighter_than_the_three_by_three_cells() -> None:
     radius = 400.0
     _, ranges, _ = neighbours.build_neighbour_ranges(x, y, include, radius)
     candidates = (ranges[:, :, 1] - ranges[:, :, 0]).sum(axis=1).mean()
-    cell_start, _, origin_x, origin_y, size, columns, rows = neighbours.build_cell_grid(
-        x, y, include, radius
-    )
-    column = np.minimum(columns - 1, ((x - origin_x) // size).astype(int))
-    row = np.minimum(rows - 1, ((y - origin_y) // size).astype(int))
-    cell_counts = np.diff(cell_start).reshape(rows, columns)
+    grid = neighbours.build_cell_grid(x, y, include, radius)
+    column = np.minimum(grid.columns - 1, ((x - grid.origin_x) // grid.cell_size).astype(int))
+    row = np.minimum(grid.rows - 1, ((y - grid.origin_y) // grid.cell_size).astype(int))
+    cell_counts = np.diff(grid.cell_start).reshape(grid.rows, grid.columns)
     padded = np.pad(cell_counts, 1)
     block = sum(padded[row + 1 + dr, column + 1 + dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1))
     within = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1)) <= radius

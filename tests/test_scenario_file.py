@@ -4,12 +4,23 @@ from __future__ import annotations
 
 import math
 import pickle
+import re
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from wingfield.guidance import GuidanceParams
+from wingfield.guidance import (
+    METHODS,
+    Attraction,
+    CauchyRepulsion,
+    KhatibRepulsion,
+    NoRepulsion,
+    PotentialFieldLaw,
+    TurnConfidence,
+    build_law,
+    law_values,
+)
 from wingfield.io import (
     DEFAULT_AGENT_RADIUS,
     DEFAULT_AIRSPEED,
@@ -21,9 +32,14 @@ from wingfield.io import (
     list_builtin_scenarios,
     load_scenario,
     parse_scenario,
+    vehicle_defaults,
 )
+from wingfield.models import CoordinatedTurn, HeadingAutopilot
+from wingfield.models.registry import build_vehicle, vehicle_values
 from wingfield.sim.scenario import DEFAULT_DT, Scenario
 
+#: Two UAVs: ``uav1`` flies Khatib's law on a stiffer-rolling airframe of its own, ``uav2``
+#: the Cauchy law in the paper's form; both share the scenario's [guidance] and [vehicle].
 VALID = """\
 name = "crossing"
 description = "Two UAVs cross near a tower"
@@ -31,9 +47,12 @@ duration_s = 200
 dt_s = 0.1
 
 [guidance]
-form = "paper"
 max_bank_deg = 30
 course_at_infinity_deg = 45.0
+k_att = 0.01
+
+[vehicle]
+roll_damping = 90.0
 
 [[agents]]
 id = "uav1"
@@ -47,11 +66,19 @@ goal_radius_m = 40.0
 [agents.guidance]
 method = "khatib"
 max_bank_deg = 20.0
+khatib_gain = 2.5
+
+[agents.vehicle]
+model = "kinematic"
+roll_stiffness = 2500.0
 
 [[agents]]
 id = "uav2"
 start = [800.0, 0.0]
 goal = [0.0, 800.0]
+
+[agents.guidance]
+form = "paper"
 
 [[obstacles]]
 id = "tower"
@@ -64,6 +91,8 @@ position = [0.0, 500.0]
 velocity = [0.0, -10.0]
 protected_radius_m = 20.0
 """
+
+MINIMAL = 'name = "m"\nduration_s = 10\n[[agents]]\nid = "a"\nstart = [0, 0]\ngoal = [100, 0]\n'
 
 
 def write(tmp_path: Path, text: str, name: str = "scenario.toml") -> Path:
@@ -93,6 +122,21 @@ def assert_names(error: ScenarioError, path: Path, value: object) -> None:
     if value is not None:
         assert repr(value) in message
     assert "\n" not in message
+
+
+def assert_field_error(
+    tmp_path: Path, text: str, field: str, value: object, *fragments: str
+) -> ScenarioError:
+    """Loading ``text`` fails on ``field`` with ``value``, the message holding ``fragments``;
+    the field path is stated once, at the start of the message (after the file)."""
+    path = write(tmp_path, text)
+    error = load_error(path)
+    assert error.field == field
+    assert str(error).startswith(f"{path}: {field}: ")
+    for fragment in fragments:
+        assert fragment in str(error), (fragment, str(error))
+    assert_names(error, path, value)
+    return error
 
 
 # --- a valid file --------------------------------------------------------------------------
@@ -126,19 +170,67 @@ def test_agent_values_are_converted_to_si_and_radians(tmp_path: Path) -> None:
     assert second.protected_radius == DEFAULT_AGENT_RADIUS
 
 
-def test_scenario_guidance_applies_to_every_agent_and_agent_tables_override_it(
+def test_scenario_guidance_builds_each_agents_law_and_agent_tables_override_it(
     tmp_path: Path,
 ) -> None:
     first, second = load_scenario(write(tmp_path, VALID)).agents
 
-    assert second.guidance == GuidanceParams(
-        form="paper", max_bank=math.radians(30.0), course_at_infinity=math.radians(45.0)
+    # uav2: the scenario's Cauchy law with its own paper form
+    assert isinstance(second.guidance, PotentialFieldLaw)
+    assert second.guidance.name == "cauchy"
+    assert second.guidance.repulsion == CauchyRepulsion(form="paper")
+    assert second.guidance.attraction.k_att == 0.01
+    assert second.guidance.attraction.course_at_infinity == pytest.approx(math.radians(45.0))
+    assert second.guidance.attraction.attraction == Attraction().attraction
+    assert second.guidance.confidence == TurnConfidence()
+    # uav1: Khatib's law, keeping the scenario's attraction
+    assert isinstance(first.guidance, PotentialFieldLaw)
+    assert first.guidance.name == "khatib"
+    assert first.guidance.repulsion == KhatibRepulsion(khatib_gain=2.5)
+    assert first.guidance.attraction.k_att == 0.01
+    assert first.guidance.attraction.course_at_infinity == pytest.approx(math.radians(45.0))
+    assert first.guidance.attraction.max_attraction == Attraction().max_attraction
+
+
+def test_guidance_bank_keys_reach_the_vehicle_autopilot(tmp_path: Path) -> None:
+    first, second = load_scenario(write(tmp_path, VALID)).agents
+
+    assert isinstance(second.vehicle.autopilot, HeadingAutopilot)
+    assert second.vehicle.autopilot.max_bank == pytest.approx(math.radians(30.0))
+    assert first.vehicle.autopilot.max_bank == pytest.approx(math.radians(20.0))
+    assert first.vehicle.max_bank == first.vehicle.autopilot.max_bank
+    assert first.vehicle.autopilot.heading_gain == HeadingAutopilot().heading_gain
+
+
+def test_vehicle_tables_build_each_agents_model_and_agent_tables_override_them(
+    tmp_path: Path,
+) -> None:
+    first, second = load_scenario(write(tmp_path, VALID)).agents
+    default = CoordinatedTurn()
+
+    assert isinstance(first.vehicle, CoordinatedTurn)
+    assert first.vehicle.name == "kinematic"
+    assert first.vehicle.roll_stiffness == 2500.0
+    assert first.vehicle.roll_damping == 90.0
+    assert first.vehicle.max_substep == default.max_substep
+    assert isinstance(second.vehicle, CoordinatedTurn)
+    assert second.vehicle.roll_stiffness == default.roll_stiffness
+    assert second.vehicle.roll_damping == 90.0
+
+
+def test_vehicle_table_sets_the_model_and_every_key(tmp_path: Path) -> None:
+    text = MINIMAL.replace(
+        "[[agents]]",
+        '[vehicle]\nmodel = "kinematic"\nroll_stiffness = 2000\nroll_damping = 80.5\n'
+        "max_substep_s = 0.01\n\n[[agents]]",
     )
-    assert first.guidance.method == "khatib"
-    assert first.guidance.max_bank == pytest.approx(math.radians(20.0))
-    assert first.guidance.form == "paper"
-    assert first.guidance.course_at_infinity == pytest.approx(math.radians(45.0))
-    assert first.guidance.k_att == GuidanceParams().k_att
+
+    (agent,) = load_scenario(write(tmp_path, text)).agents
+
+    assert agent.vehicle == CoordinatedTurn(
+        roll_stiffness=2000.0, roll_damping=80.5, max_substep=0.01
+    )
+    assert isinstance(agent.vehicle.roll_stiffness, float)
 
 
 def test_obstacle_values_and_default_velocity(tmp_path: Path) -> None:
@@ -151,39 +243,86 @@ def test_obstacle_values_and_default_velocity(tmp_path: Path) -> None:
 
 
 def test_defaults_of_a_minimal_file(tmp_path: Path) -> None:
-    text = 'name = "m"\nduration_s = 10\n[[agents]]\nid = "a"\nstart = [0, 0]\ngoal = [100, 0]\n'
-    scenario = load_scenario(write(tmp_path, text))
+    scenario = load_scenario(write(tmp_path, MINIMAL))
 
     assert scenario.dt == DEFAULT_DT
     assert scenario.description == ""
     assert scenario.obstacles == ()
-    assert scenario.agents[0].guidance == GuidanceParams()
+    assert scenario.agents[0].guidance == build_law()
+    assert scenario.agents[0].vehicle == build_vehicle()
 
 
-def test_guidance_defaults_come_from_guidance_params() -> None:
+def test_guidance_defaults_come_from_the_law_and_the_autopilot() -> None:
     defaults = guidance_defaults()
-    params = GuidanceParams()
+    repulsion = CauchyRepulsion()
+    autopilot = HeadingAutopilot()
 
-    assert defaults["max_bank_deg"] == pytest.approx(math.degrees(params.max_bank))
+    assert next(iter(defaults)) == "method"
+    assert defaults["method"] == "cauchy"
+    assert defaults["max_bank_deg"] == pytest.approx(math.degrees(autopilot.max_bank))
+    assert defaults["heading_gain"] == autopilot.heading_gain
     assert defaults["course_at_infinity_deg"] == pytest.approx(
-        math.degrees(params.course_at_infinity)
+        math.degrees(Attraction().course_at_infinity)
     )
-    assert defaults["head_on_tie_break"] is params.head_on_tie_break
-    assert defaults["method"] == params.method
+    assert defaults["head_on_tie_break"] is repulsion.head_on_tie_break
+    assert defaults["form"] == repulsion.form
+    assert defaults["jitter_suppression"] is True
+    assert "khatib_gain" not in defaults
+    assert "roll_damping" not in defaults
 
 
-def test_guidance_defaults_written_to_a_file_give_the_default_params() -> None:
+def test_guidance_defaults_of_another_method_hold_its_own_keys() -> None:
+    khatib = guidance_defaults("khatib")
+
+    assert khatib["method"] == "khatib"
+    assert khatib["khatib_gain"] == KhatibRepulsion().khatib_gain
+    assert "form" not in khatib and "k_rep0" not in khatib
+    assert khatib["max_bank_deg"] == guidance_defaults()["max_bank_deg"]
+    assert "khatib_gain" not in guidance_defaults("none")
+
+
+def test_vehicle_defaults_come_from_the_model() -> None:
+    model = CoordinatedTurn()
+
+    assert vehicle_defaults() == {
+        "model": "kinematic",
+        "roll_stiffness": model.roll_stiffness,
+        "roll_damping": model.roll_damping,
+        "max_substep_s": model.max_substep,
+    }
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_defaults_written_to_a_file_give_the_default_law_and_vehicle(method: str) -> None:
     data = {
         "name": "d",
         "duration_s": 10,
-        "guidance": guidance_defaults(),
+        "guidance": guidance_defaults(method),
+        "vehicle": vehicle_defaults(),
         "agents": [{"id": "a", "start": [0, 0], "goal": [100, 0]}],
     }
-    parsed = parse_scenario(data, "defaults").agents[0].guidance
-    expected = GuidanceParams()
+    (agent,) = parse_scenario(data, "defaults").agents
+    expected_law = build_law(method)
 
-    for name in expected.__dataclass_fields__:
-        assert getattr(parsed, name) == pytest.approx(getattr(expected, name)), name
+    assert agent.guidance.name == method
+    assert type(agent.guidance) is type(expected_law)
+    parsed, expected = law_values(agent.guidance), law_values(expected_law)
+    assert parsed.keys() == expected.keys()
+    for name, value in expected.items():
+        assert parsed[name] == pytest.approx(value), name
+    vehicle, default = vehicle_values(agent.vehicle), vehicle_values(build_vehicle())
+    assert vehicle.keys() == default.keys()
+    for name, value in default.items():
+        assert vehicle[name] == pytest.approx(value), name
+
+
+def test_method_none_builds_a_law_without_repulsion(tmp_path: Path) -> None:
+    text = MINIMAL.replace("[[agents]]", '[guidance]\nmethod = "none"\n\n[[agents]]')
+
+    (agent,) = load_scenario(write(tmp_path, text)).agents
+
+    assert agent.guidance.name == "none"
+    assert agent.guidance.repulsion == NoRepulsion()
 
 
 def test_a_moving_obstacle_may_start_near_an_agent(tmp_path: Path) -> None:
@@ -276,26 +415,99 @@ def test_not_utf8(tmp_path: Path) -> None:
     ("old", "new", "field", "value"),
     [
         ("dt_s = 0.1\n", "dt_s = 0.1\nspeed = 3\n", "speed", 3),
-        ('form = "paper"', 'fom = "paper"', "guidance.fom", "paper"),
+        ("k_att = 0.01", "k_at = 0.01", "guidance.k_at", 0.01),
+        ('form = "paper"', 'fom = "paper"', "agents[1].guidance.fom", "paper"),
         ("heading_deg = 90.0", "heading = 90.0", "agents[0].heading", 90.0),
         ('method = "khatib"', 'methd = "khatib"', "agents[0].guidance.methd", "khatib"),
         ("protected_radius_m = 11.0", "radius_m = 11.0", "obstacles[0].radius_m", 11.0),
+        ("roll_damping = 90.0", "roll_dampng = 90.0", "vehicle.roll_dampng", 90.0),
+        ('model = "kinematic"', 'modle = "kinematic"', "agents[0].vehicle.modle", "kinematic"),
     ],
 )
 def test_unknown_key(tmp_path: Path, old: str, new: str, field: str, value: object) -> None:
-    path = write(tmp_path, edited(old, new))
-
-    error = load_error(path)
-
-    assert error.field == field
-    assert "unknown key" in str(error)
-    assert_names(error, path, value)
+    assert_field_error(tmp_path, edited(old, new), field, value, "unknown key")
 
 
 def test_unknown_key_suggests_the_close_one(tmp_path: Path) -> None:
     error = load_error(write(tmp_path, edited("airspeed_mps = 15.0", "airspeed_mp = 15.0")))
 
     assert "did you mean 'airspeed_mps'?" in str(error)
+
+
+def test_unknown_vehicle_key_suggests_the_close_one(tmp_path: Path) -> None:
+    error = load_error(write(tmp_path, edited("roll_damping = 90.0", "roll_dampng = 90.0")))
+
+    assert "did you mean 'roll_damping'?" in str(error)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "value", "method"),
+    [
+        ('form = "paper"', "khatib_gain = 3", "agents[1].guidance.khatib_gain", 3, "khatib"),
+        ("khatib_gain = 2.5", "k_rep0 = 30.0", "agents[0].guidance.k_rep0", 30.0, "cauchy"),
+        (
+            "k_att = 0.01",
+            "k_att = 0.01\nkhatib_influence = 2",
+            "guidance.khatib_influence",
+            2,
+            "khatib",
+        ),
+        # the scenario's table must suit every agent's law: uav1 flies khatib
+        ("k_att = 0.01", 'k_att = 0.01\nform = "paper"', "guidance.form", "paper", "cauchy"),
+    ],
+)
+def test_guidance_key_of_another_method_is_refused_with_a_hint(
+    tmp_path: Path, old: str, new: str, field: str, value: object, method: str
+) -> None:
+    error = assert_field_error(
+        tmp_path,
+        edited(old, new),
+        field,
+        value,
+        f"unknown key here (a key of method {method!r}, not of",
+    )
+
+    assert "did you mean" not in str(error)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "value"),
+    [
+        ("k_att = 0.01", "k_att = 0.01\nroll_damping = 3", "guidance.roll_damping", 3),
+        ('form = "paper"', "max_substep_s = 0.01", "agents[1].guidance.max_substep_s", 0.01),
+        (
+            "khatib_gain = 2.5",
+            "khatib_gain = 2.5\nroll_stiffness = 10",
+            "agents[0].guidance.roll_stiffness",
+            10,
+        ),
+    ],
+)
+def test_vehicle_key_in_a_guidance_table_names_the_vehicle_table(
+    tmp_path: Path, old: str, new: str, field: str, value: object
+) -> None:
+    assert_field_error(
+        tmp_path, edited(old, new), field, value, "unknown key here (a key of the [vehicle] table)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "value"),
+    [
+        ("roll_damping = 90.0", "max_bank_deg = 30", "vehicle.max_bank_deg", 30),
+        ("roll_stiffness = 2500.0", "heading_gain = 1.0", "agents[0].vehicle.heading_gain", 1.0),
+    ],
+)
+def test_guidance_key_in_a_vehicle_table_names_the_guidance_table(
+    tmp_path: Path, old: str, new: str, field: str, value: object
+) -> None:
+    assert_field_error(
+        tmp_path,
+        edited(old, new),
+        field,
+        value,
+        "unknown key here (a key of the [guidance] table)",
+    )
 
 
 @pytest.mark.parametrize(
@@ -331,27 +543,36 @@ def test_missing_required_key(tmp_path: Path, old: str, field: str) -> None:
         ("airspeed_mps = 15.0", "airspeed_mps = true", "agents[0].airspeed_mps", True),
         ('id = "uav2"', "id = 2", "agents[1].id", 2),
         ("max_bank_deg = 30", 'max_bank_deg = "30"', "guidance.max_bank_deg", "30"),
-        ('form = "paper"', "head_on_tie_break = 1", "guidance.head_on_tie_break", 1),
-        ('form = "paper"', "form = 1", "guidance.form", 1),
+        (
+            'form = "paper"',
+            "head_on_tie_break = 1",
+            "agents[1].guidance.head_on_tie_break",
+            1,
+        ),
+        ("k_att = 0.01", "jitter_suppression = 0", "guidance.jitter_suppression", 0),
+        ('form = "paper"', "form = 1", "agents[1].guidance.form", 1),
+        ("khatib_gain = 2.5", 'khatib_gain = "2.5"', "agents[0].guidance.khatib_gain", "2.5"),
+        ("roll_damping = 90.0", 'roll_damping = "90"', "vehicle.roll_damping", "90"),
+        (
+            "roll_stiffness = 2500.0",
+            "roll_stiffness = false",
+            "agents[0].vehicle.roll_stiffness",
+            False,
+        ),
         ("start = [800.0, 0.0]", 'start = ["800", 0.0]', "agents[1].start", ["800", 0.0]),
         ("start = [800.0, 0.0]", "start = [true, 0.0]", "agents[1].start", [True, 0.0]),
         ("velocity = [0.0, -10.0]", "velocity = -10.0", "obstacles[1].velocity", -10.0),
     ],
 )
 def test_wrong_type(tmp_path: Path, old: str, new: str, field: str, value: object) -> None:
-    path = write(tmp_path, edited(old, new))
-
-    error = load_error(path)
-
-    assert error.field == field
-    assert "expected" in str(error)
-    assert_names(error, path, value)
+    assert_field_error(tmp_path, edited(old, new), field, value, "expected")
 
 
 @pytest.mark.parametrize(
     ("line", "field", "value"),
     [
         ('guidance = "fast"', "guidance", "fast"),
+        ("vehicle = 3", "vehicle", 3),
         ("agents = 3", "agents", 3),
         ('obstacles = "x"', "obstacles", "x"),
         ("agents = [1]", "agents[0]", 1),
@@ -361,13 +582,22 @@ def test_wrong_type(tmp_path: Path, old: str, new: str, field: str, value: objec
 def test_a_table_that_is_not_a_table(tmp_path: Path, line: str, field: str, value: object) -> None:
     agent = '{ id = "a", start = [0, 0], goal = [100, 0] }'
     agents = "" if line.startswith("agents") else f"agents = [{agent}]\n"
-    path = write(tmp_path, f'name = "m"\nduration_s = 10\n{agents}{line}\n')
+    text = f'name = "m"\nduration_s = 10\n{agents}{line}\n'
 
-    error = load_error(path)
+    assert_field_error(tmp_path, text, field, value, "expected")
 
-    assert error.field == field
-    assert "expected" in str(error)
-    assert_names(error, path, value)
+
+@pytest.mark.parametrize(
+    ("entry", "field", "value"),
+    [('guidance = "fast"', "agents[0].guidance", "fast"), ("vehicle = 3", "agents[0].vehicle", 3)],
+)
+def test_an_agent_table_that_is_not_a_table(
+    tmp_path: Path, entry: str, field: str, value: object
+) -> None:
+    agent = f'{{ id = "a", start = [0, 0], goal = [100, 0], {entry} }}'
+    text = f'name = "m"\nduration_s = 10\nagents = [{agent}]\n'
+
+    assert_field_error(tmp_path, text, field, value, "expected a table")
 
 
 @pytest.mark.parametrize(
@@ -377,7 +607,8 @@ def test_a_table_that_is_not_a_table(tmp_path: Path, line: str, field: str, valu
         ("airspeed_mps = 15.0", "airspeed_mps = nan", "agents[0].airspeed_mps"),
         ("heading_deg = 90.0", "heading_deg = -inf", "agents[0].heading_deg"),
         ("start = [800.0, 0.0]", "start = [800.0, inf]", "agents[1].start"),
-        ('form = "paper"', "k_att = inf", "guidance.k_att"),
+        ("k_att = 0.01", "k_att = inf", "guidance.k_att"),
+        ("roll_damping = 90.0", "roll_damping = nan", "vehicle.roll_damping"),
     ],
 )
 def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> None:
@@ -388,7 +619,9 @@ def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> No
     assert error.field == field
     assert "finite" in str(error)
     bad = new.split(" = ", 1)[1]
-    assert bad in str(error)
+    assert repr(error.value) == bad  # NaN is not equal to itself: compare its text
+    assert str(error).endswith(f"(got {bad})")
+    assert error.source == str(path)
     assert path.name in str(error)
 
 
@@ -411,26 +644,33 @@ def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> No
         ),
         ("duration_s = 200", "duration_s = 0", "duration_s", 0),
         ("dt_s = 0.1", "dt_s = -0.1", "dt_s", -0.1),
+        ("roll_damping = 90.0", "roll_damping = 0", "vehicle.roll_damping", 0),
+        (
+            "roll_stiffness = 2500.0",
+            "roll_stiffness = -1",
+            "agents[0].vehicle.roll_stiffness",
+            -1,
+        ),
+        (
+            "roll_damping = 90.0",
+            "roll_damping = 90.0\nmax_substep_s = 0.0",
+            "vehicle.max_substep_s",
+            0.0,
+        ),
     ],
 )
 def test_non_positive(tmp_path: Path, old: str, new: str, field: str, value: object) -> None:
-    path = write(tmp_path, edited(old, new))
+    error = assert_field_error(tmp_path, edited(old, new), field, value, "must be positive")
 
-    error = load_error(path)
-
-    assert error.field == field
-    assert "must be positive" in str(error)
-    assert_names(error, path, value)
+    assert error.problem == "must be positive"  # the key is not repeated
 
 
 def test_step_longer_than_duration(tmp_path: Path) -> None:
-    path = write(tmp_path, edited("dt_s = 0.1", "dt_s = 300"))
+    error = assert_field_error(
+        tmp_path, edited("dt_s = 0.1", "dt_s = 300"), "dt_s", 300, "duration"
+    )
 
-    error = load_error(path)
-
-    assert error.field == "dt_s"
-    assert "duration_s" in str(error)
-    assert_names(error, path, 300)
+    assert error.problem == "must not exceed duration (200)"
 
 
 @pytest.mark.parametrize(
@@ -449,31 +689,22 @@ def test_step_longer_than_duration(tmp_path: Path) -> None:
 def test_wrong_vector_length(
     tmp_path: Path, old: str, new: str, field: str, value: object
 ) -> None:
-    path = write(tmp_path, edited(old, new))
-
-    error = load_error(path)
-
-    assert error.field == field
-    assert "2 numbers" in str(error)
-    assert_names(error, path, value)
+    assert_field_error(tmp_path, edited(old, new), field, value, "2 numbers")
 
 
 @pytest.mark.parametrize(
     ("old", "new", "field", "value"),
     [
         ('method = "khatib"', 'method = "potential"', "agents[0].guidance.method", "potential"),
-        ('form = "paper"', 'form = "Paper"', "guidance.form", "Paper"),
-        ('form = "paper"', 'attraction = "quadratic"', "guidance.attraction", "quadratic"),
+        ("k_att = 0.01", 'k_att = 0.01\nmethod = "Cauchy"', "guidance.method", "Cauchy"),
+        ('form = "paper"', 'form = "Paper"', "agents[1].guidance.form", "Paper"),
+        ("k_att = 0.01", 'attraction = "quadratic"', "guidance.attraction", "quadratic"),
+        ("roll_damping = 90.0", 'model = "rigid"', "vehicle.model", "rigid"),
+        ('model = "kinematic"', 'model = "dynamic"', "agents[0].vehicle.model", "dynamic"),
     ],
 )
 def test_bad_choice(tmp_path: Path, old: str, new: str, field: str, value: object) -> None:
-    path = write(tmp_path, edited(old, new))
-
-    error = load_error(path)
-
-    assert error.field == field
-    assert "must be one of" in str(error)
-    assert_names(error, path, value)
+    assert_field_error(tmp_path, edited(old, new), field, value, "must be one of")
 
 
 def test_bad_choice_lists_the_options(tmp_path: Path) -> None:
@@ -483,21 +714,45 @@ def test_bad_choice_lists_the_options(tmp_path: Path) -> None:
     assert "'paper'" in str(error)
 
 
+def test_unknown_vehicle_model_lists_the_registered_ones(tmp_path: Path) -> None:
+    error = load_error(write(tmp_path, edited("roll_damping = 90.0", 'model = "rigid"')))
+
+    assert error.problem == "must be one of 'kinematic'"
+
+
+def test_unknown_method_lists_the_registered_ones(tmp_path: Path) -> None:
+    error = load_error(write(tmp_path, edited('method = "khatib"', 'method = "potential"')))
+
+    for method in METHODS:
+        assert repr(method) in error.problem
+
+
 @pytest.mark.parametrize(
-    ("old", "new", "field", "value"),
+    ("old", "new", "field", "value", "problem"),
     [
-        ('id = "uav2"', 'id = "uav1"', "agents[1].id", "uav1"),
-        ('id = "intruder"', 'id = "uav2"', "obstacles[1].id", "uav2"),
+        ('id = "uav2"', 'id = "uav1"', "agents[1].id", "uav1", "repeats the id of agents[0]"),
+        (
+            'id = "intruder"',
+            'id = "uav2"',
+            "obstacles[1].id",
+            "uav2",
+            "repeats the id of agents[1]",
+        ),
+        (
+            'id = "intruder"',
+            'id = "tower"',
+            "obstacles[1].id",
+            "tower",
+            "repeats the id of obstacles[0]",
+        ),
     ],
 )
-def test_duplicate_ids(tmp_path: Path, old: str, new: str, field: str, value: object) -> None:
-    path = write(tmp_path, edited(old, new))
+def test_duplicate_ids(
+    tmp_path: Path, old: str, new: str, field: str, value: object, problem: str
+) -> None:
+    error = assert_field_error(tmp_path, edited(old, new), field, value)
 
-    error = load_error(path)
-
-    assert error.field == field
-    assert "duplicate id" in str(error)
-    assert_names(error, path, value)
+    assert error.problem == problem
 
 
 @pytest.mark.parametrize(
@@ -519,44 +774,54 @@ def test_no_agents(tmp_path: Path, text: str) -> None:
 
 
 @pytest.mark.parametrize(
-    ("old", "new", "field", "value"),
+    ("old", "new", "field", "value", "distance"),
     [
-        ("start = [800.0, 0.0]", "start = [505.0, 550.0]", "agents[1].start", [505.0, 550.0]),
-        ("goal = [0.0, 800.0]", "goal = [500.0, 540.0]", "agents[1].goal", [500.0, 540.0]),
+        (
+            "start = [800.0, 0.0]",
+            "start = [505.0, 550.0]",
+            "agents[1].start",
+            [505.0, 550.0],
+            "5 m",
+        ),
+        (
+            "goal = [0.0, 800.0]",
+            "goal = [500.0, 540.0]",
+            "agents[1].goal",
+            [500.0, 540.0],
+            "10 m",
+        ),
     ],
 )
 def test_agent_inside_a_static_obstacle(
-    tmp_path: Path, old: str, new: str, field: str, value: object
+    tmp_path: Path, old: str, new: str, field: str, value: object, distance: str
 ) -> None:
-    path = write(tmp_path, edited(old, new))
+    error = assert_field_error(tmp_path, edited(old, new), field, value)
 
-    error = load_error(path)
-
-    assert error.field == field
-    assert "'tower'" in str(error)
-    assert_names(error, path, value)
+    assert error.problem == (
+        f"lies inside static obstacle 'tower': {distance} from its centre, protected radius 11 m"
+    )
 
 
 def test_agents_starting_too_close(tmp_path: Path) -> None:
     text = edited("start = [800.0, 0.0]", "start = [20.0, 0.0]")
-    path = write(tmp_path, text)
 
-    error = load_error(path)
+    error = assert_field_error(tmp_path, text, "agents[1].start", [20.0, 0.0])
 
-    assert error.field == "agents[1].start"
-    assert "'uav1'" in str(error)
-    assert "'uav2'" in str(error)
-    assert "20 m apart" in str(error)
-    assert_names(error, path, [20.0, 0.0])
+    assert "'uav1'" in error.problem
+    assert "lies 20 m from the start of 'uav1'" in error.problem
+    assert "larger protected radius 30 m" in error.problem
 
 
 def test_larger_protected_radius_decides_the_spacing(tmp_path: Path) -> None:
     text = edited("start = [800.0, 0.0]", "start = [35.0, 0.0]\nprotected_radius_m = 40.0")
 
-    error = load_error(write(tmp_path, text))
+    path = write(tmp_path, text)
+
+    error = load_error(path)
 
     assert error.field == "agents[1].start"
-    assert "40 m" in str(error)
+    assert "larger protected radius 40 m" in str(error)
+    assert_names(error, path, [35.0, 0.0])
 
 
 @pytest.mark.parametrize(
@@ -564,59 +829,89 @@ def test_larger_protected_radius_decides_the_spacing(tmp_path: Path) -> None:
     [
         ("max_bank_deg = 30", "max_bank_deg = 95", "guidance.max_bank_deg", 95),
         (
-            'method = "khatib"',
+            "khatib_gain = 2.5",
             "khatib_influence = 0.5",
             "agents[0].guidance.khatib_influence",
             0.5,
         ),
-        ('form = "paper"', "tie_break_band = -1.0", "guidance.tie_break_band", -1.0),
-        ('form = "paper"', "gamma = 0", "guidance.gamma", 0),
+        ("khatib_gain = 2.5", "khatib_gain = 0", "agents[0].guidance.khatib_gain", 0),
+        ('form = "paper"', "tie_break_band = -1.0", "agents[1].guidance.tie_break_band", -1.0),
+        ('form = "paper"', "gamma = 0", "agents[1].guidance.gamma", 0),
+        ("k_att = 0.01", "k_att = 0.01\nsteady_direction = 1.5", "guidance.steady_direction", 1.5),
     ],
 )
-def test_guidance_params_rejections_become_scenario_errors(
+def test_stage_rejections_become_scenario_errors(
     tmp_path: Path, old: str, new: str, field: str, value: object
 ) -> None:
-    path = write(tmp_path, edited(old, new))
+    error = assert_field_error(tmp_path, edited(old, new), field, value, "must ")
 
-    error = load_error(path)
-
-    assert error.field == field
-    assert_names(error, path, value)
+    key = field.rsplit(".", 1)[1]
+    assert key not in error.problem  # the key is named once, in the field path
 
 
 @pytest.mark.parametrize(
-    ("new", "problem"),
+    ("new", "field", "problem"),
     [
-        ("max_bank_deg = 95", "max_bank_deg must lie in (0, 90) deg"),
-        ("course_dead_zone_deg = 90.0", "course_dead_zone_deg must lie in [0, 90) deg"),
-        ("reversal_taper_deg = 200.0", "reversal_taper_deg must lie in [0, 180] deg"),
+        ("max_bank_deg = 95", "max_bank_deg", "must lie in (0, 90) deg"),
+        ("course_dead_zone_deg = 90.0", "course_dead_zone_deg", "must lie in [0, 90) deg"),
+        ("reversal_taper_deg = 200.0", "reversal_taper_deg", "must lie in [0, 180] deg"),
         (
             "reversal_hysteresis_deg = 80.0",
-            "reversal_hysteresis_deg must lie in [0, 90 - reversal_taper_deg] deg",
+            "reversal_hysteresis_deg",
+            "must lie in [0, 55.6225] deg (given reversal_taper_deg = 34.3775)",
         ),
         (
             "bank_dead_zone_deg = 31.0",
-            "bank_dead_zone_deg must lie below max_bank_deg (30 deg) with jitter_suppression",
+            "bank_dead_zone_deg",
+            "must lie in [0, 30) deg (given max_bank_deg = 30, jitter_suppression = true)",
         ),
     ],
 )
 def test_rejected_degree_keys_are_explained_in_degrees(
-    tmp_path: Path, new: str, problem: str
+    tmp_path: Path, new: str, field: str, problem: str
 ) -> None:
     # the file writes degrees: the bounds and the angles the message names must match
-    # the value it quotes, not the radians GuidanceParams checks
+    # the value it quotes, not the radians the autopilot checks
     added = new if new.startswith("max_bank_deg") else "max_bank_deg = 30\n" + new
-    error = load_error(write(tmp_path, edited("max_bank_deg = 30", added)))
+    path = write(tmp_path, edited("max_bank_deg = 30", added))
 
+    error = load_error(path)
+
+    assert error.field == f"guidance.{field}"
     assert error.problem == problem
+    assert_names(error, path, tomllib.loads(new)[field])
     assert "rad" not in str(error) and "pi" not in str(error)
 
 
 def test_agent_guidance_rejection_is_blamed_on_the_table_that_set_it(tmp_path: Path) -> None:
-    error = load_error(write(tmp_path, edited("max_bank_deg = 20.0", "max_bank_deg = 90.0")))
+    path = write(tmp_path, edited("max_bank_deg = 20.0", "max_bank_deg = 90.0"))
+
+    error = load_error(path)
 
     assert error.field == "agents[0].guidance.max_bank_deg"
-    assert error.value == 90.0
+    assert_names(error, path, 90.0)
+
+
+def test_related_key_rejection_is_blamed_on_the_table_that_set_the_key(tmp_path: Path) -> None:
+    # the scenario sets the dead zone; the agent's lower bank limit makes it too wide
+    text = edited("max_bank_deg = 30", "max_bank_deg = 30\nbank_dead_zone_deg = 25.0")
+
+    path = write(tmp_path, text)
+
+    error = load_error(path)
+
+    assert error.field == "guidance.bank_dead_zone_deg"
+    assert_names(error, path, 25.0)
+    assert "given max_bank_deg = 20" in error.problem
+
+
+def test_agent_vehicle_rejection_is_blamed_on_the_table_that_set_it(tmp_path: Path) -> None:
+    path = write(tmp_path, edited("roll_stiffness = 2500.0", "roll_damping = -2"))
+
+    error = load_error(path)
+
+    assert error.field == "agents[0].vehicle.roll_damping"
+    assert_names(error, path, -2)
 
 
 def test_data_that_is_not_a_table() -> None:
@@ -633,27 +928,37 @@ _PROBE_KEYS = [
     "duration_s",
     "dt_s",
     "guidance",
+    "vehicle",
     "agents",
     "obstacles",
     *(f"agents.0.{key}" for key in ("id", "start", "goal", "airspeed_mps", "heading_deg")),
     *(f"agents.0.{key}" for key in ("protected_radius_m", "goal_radius_m", "guidance")),
+    "agents.0.vehicle",
     *(f"obstacles.1.{key}" for key in ("id", "position", "velocity", "protected_radius_m")),
     *(f"guidance.{key}" for key in guidance_defaults()),
     *(f"agents.uav2.guidance.{key}" for key in guidance_defaults()),
+    *(f"agents.uav1.guidance.{key}" for key in guidance_defaults("khatib")),
+    *(f"vehicle.{key}" for key in vehicle_defaults()),
+    *(f"agents.uav1.vehicle.{key}" for key in vehicle_defaults()),
 ]
 _PROBE_VALUES = ["0", "-1", "95", "1e308", "inf", "nan", "true", '"x"', "[1]", "[1, 2]", "{}"]
 
 
+@pytest.fixture(scope="module")
+def probe_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write(tmp_path_factory.mktemp("probe"), VALID)
+
+
 @pytest.mark.parametrize("key", _PROBE_KEYS)
-def test_no_bad_value_escapes_as_another_exception(tmp_path: Path, key: str) -> None:
-    path = write(tmp_path, VALID)
+def test_no_bad_value_escapes_as_another_exception(probe_file: Path, key: str) -> None:
     outcomes: list[Scenario | ScenarioError] = []
     for value in _PROBE_VALUES:
         try:
-            outcomes.append(load_scenario(path, [f"{key}={value}"]))
+            outcomes.append(load_scenario(probe_file, [f"{key}={value}"]))
         except ScenarioError as error:
-            assert error.source == str(path)
+            assert error.source == str(probe_file)
             assert error.field
+            assert "\n" not in str(error)
             outcomes.append(error)
 
     assert any(isinstance(outcome, ScenarioError) for outcome in outcomes)
@@ -662,10 +967,79 @@ def test_no_bad_value_escapes_as_another_exception(tmp_path: Path, key: str) -> 
 # --- overrides -------------------------------------------------------------------------------
 
 
-def test_override_dotted_key(tmp_path: Path) -> None:
-    scenario = load_scenario(write(tmp_path, VALID), ["guidance.form=gradient"])
+def test_override_dotted_key_reaches_every_agent(tmp_path: Path) -> None:
+    scenario = load_scenario(write(tmp_path, VALID), ["guidance.k_att=0.02"])
 
-    assert [agent.guidance.form for agent in scenario.agents] == ["gradient", "gradient"]
+    assert [agent.guidance.attraction.k_att for agent in scenario.agents] == [0.02, 0.02]
+
+
+def test_override_agent_guidance_key(tmp_path: Path) -> None:
+    scenario = load_scenario(write(tmp_path, VALID), ["agents.uav2.guidance.form=gradient"])
+
+    assert scenario.agents[1].guidance.repulsion.form == "gradient"
+
+
+def test_override_vehicle_keys(tmp_path: Path) -> None:
+    scenario = load_scenario(
+        write(tmp_path, VALID),
+        ["vehicle.roll_damping=100", "agents.uav1.vehicle.max_substep_s=0.01"],
+    )
+
+    first, second = scenario.agents
+    assert [first.vehicle.roll_damping, second.vehicle.roll_damping] == [100.0, 100.0]
+    assert first.vehicle.max_substep == 0.01
+    assert second.vehicle.max_substep == CoordinatedTurn().max_substep
+
+
+def test_override_method_drops_the_keys_of_the_replaced_law_from_its_table(
+    tmp_path: Path,
+) -> None:
+    # like --method: the keys the new law also has are kept
+    scenario = load_scenario(
+        write(tmp_path, VALID),
+        ["agents.uav1.guidance.method=cauchy", "agents.uav2.guidance.method=khatib"],
+    )
+
+    first, second = scenario.agents
+    assert first.guidance.name == "cauchy"
+    assert first.guidance.repulsion == CauchyRepulsion()  # khatib_gain = 2.5 dropped
+    assert first.vehicle.autopilot.max_bank == pytest.approx(math.radians(20.0))
+    assert second.guidance.name == "khatib"
+    assert second.guidance.repulsion == KhatibRepulsion()  # form = "paper" dropped
+    for agent in (first, second):
+        assert agent.guidance.attraction.k_att == 0.01
+
+
+def test_override_method_keeps_keys_of_no_law_for_the_parser_to_name(tmp_path: Path) -> None:
+    path = write(tmp_path, VALID)
+
+    error = load_error(
+        path, ("agents.uav2.guidance.k_atr=0.01", "agents.uav2.guidance.method=none")
+    )
+
+    assert error.field == "agents[1].guidance.k_atr"
+    assert "did you mean 'k_att'?" in str(error)
+    assert_names(error, path, 0.01)
+
+
+def test_override_scenario_method_leaves_agent_tables_alone(tmp_path: Path) -> None:
+    # only the table whose method is set loses the replaced law's keys: uav2's own
+    # table still holds the Cauchy form, which Khatib's law does not take
+    path = write(tmp_path, VALID)
+
+    error = load_error(path, ("guidance.method=khatib",))
+
+    assert error.field == "agents[1].guidance.form"
+    assert "unknown key here (a key of method 'cauchy', not of 'khatib')" in str(error)
+    assert_names(error, path, "paper")
+
+
+def test_override_builtin_method_drops_the_keys_of_the_replaced_law() -> None:
+    # buildings-and-intruder's [guidance] sets k_rep0, a key of the Cauchy law only
+    (agent,) = load_scenario("buildings-and-intruder", ["guidance.method=khatib"]).agents
+
+    assert agent.guidance.name == "khatib"
+    assert agent.guidance.attraction.k_att == 0.008
 
 
 def test_override_top_level_number(tmp_path: Path) -> None:
@@ -693,14 +1067,20 @@ def test_override_values_are_toml(tmp_path: Path) -> None:
         write(tmp_path, VALID),
         [
             "agents.uav2.start=[300, 20]",
-            "guidance.head_on_tie_break=false",
+            "agents.uav2.guidance.head_on_tie_break=false",
+            "guidance.jitter_suppression=false",
             'name="quoted name"',
             "description=two words",
         ],
     )
 
-    assert scenario.agents[1].start == (300.0, 20.0)
-    assert scenario.agents[1].guidance.head_on_tie_break is False
+    first, second = scenario.agents
+    assert second.start == (300.0, 20.0)
+    assert second.guidance.repulsion.head_on_tie_break is False
+    # a key both the law and the autopilot take reaches both
+    for agent in (first, second):
+        assert agent.guidance.confidence.jitter_suppression is False
+        assert agent.vehicle.autopilot.jitter_suppression is False
     assert scenario.name == "quoted name"
     assert scenario.description == "two words"
 
@@ -711,24 +1091,36 @@ def test_override_value_that_is_not_toml_is_a_bare_string() -> None:
     assert result == {"guidance": {"form": "paper"}, "name": "a = b"}
 
 
-def test_override_creates_missing_guidance_tables() -> None:
+def test_override_creates_missing_guidance_and_vehicle_tables() -> None:
     data = {"agents": [{"id": "uav1"}]}
 
-    result = apply_overrides(data, ["guidance.k_att=0.01", "agents.uav1.guidance.gamma=0.5"], "x")
+    result = apply_overrides(
+        data,
+        [
+            "guidance.k_att=0.01",
+            "agents.uav1.guidance.gamma=0.5",
+            "vehicle.roll_damping=100",
+            "agents.uav1.vehicle.model=kinematic",
+        ],
+        "x",
+    )
 
     assert result["guidance"] == {"k_att": 0.01}
+    assert result["vehicle"] == {"roll_damping": 100}
     assert result["agents"][0]["guidance"] == {"gamma": 0.5}
+    assert result["agents"][0]["vehicle"] == {"model": "kinematic"}
 
 
 def test_override_does_not_mutate_its_input() -> None:
     data = tomllib.loads(VALID)
     before = tomllib.loads(VALID)
 
-    result = apply_overrides(data, ["agents.0.airspeed_mps=20", "guidance.form=gradient"], "x")
+    result = apply_overrides(data, ["agents.0.airspeed_mps=20", "guidance.k_att=0.02"], "x")
 
     assert data == before
     assert result is not data
     assert result["agents"][0]["airspeed_mps"] == 20
+    assert result["guidance"]["k_att"] == 0.02
     assert result["agents"] is not data["agents"]
 
 
@@ -746,6 +1138,7 @@ def test_override_with_unknown_key_reports_its_path(tmp_path: Path) -> None:
     assert error.field == "agents[1].guidance.k_atr"
     assert "unknown key" in str(error)
     assert "did you mean 'k_att'?" in str(error)
+    assert_names(error, path, 0.01)
 
 
 def test_override_with_bad_value_reports_the_field(tmp_path: Path) -> None:
@@ -755,6 +1148,16 @@ def test_override_with_bad_value_reports_the_field(tmp_path: Path) -> None:
 
     assert error.field == "agents[0].airspeed_mps"
     assert_names(error, path, -4)
+
+
+def test_override_with_bad_vehicle_model_reports_the_field(tmp_path: Path) -> None:
+    path = write(tmp_path, VALID)
+
+    error = load_error(path, ("vehicle.model=rigid",))
+
+    assert error.field == "vehicle.model"
+    assert "must be one of 'kinematic'" in str(error)
+    assert_names(error, path, "rigid")
 
 
 @pytest.mark.parametrize(
@@ -804,6 +1207,17 @@ def test_every_builtin_loads_by_name() -> None:
         scenario = load_scenario(name)
         assert isinstance(scenario, Scenario)
         assert tomllib.loads(builtin_scenario_path_text(name))["name"] == scenario.name
+        for agent in scenario.agents:
+            assert isinstance(agent.guidance, PotentialFieldLaw)
+            assert isinstance(agent.vehicle, CoordinatedTurn)
+
+
+def test_builtin_guidance_table_reaches_the_law() -> None:
+    # buildings-and-intruder sets the paper's Table 2 gains in its [guidance] table
+    (agent,) = load_scenario("buildings-and-intruder").agents
+
+    assert agent.guidance.attraction.k_att == 0.008
+    assert agent.guidance.repulsion.k_rep0 == 30.0
 
 
 def test_builtin_listing_gives_the_file_descriptions() -> None:
@@ -820,7 +1234,8 @@ def test_builtin_with_overrides_names_the_builtin() -> None:
 
     assert error.source == "head-on"
     assert error.field == "duration_s"
-    assert str(error).startswith("head-on: duration_s: ")
+    assert error.value == -1
+    assert str(error) == "head-on: duration_s: must be positive (got -1)"
 
 
 def test_unknown_builtin_name() -> None:
@@ -850,14 +1265,29 @@ def test_error_text_omits_empty_parts() -> None:
 
 
 def test_error_survives_pickling() -> None:
-    error = ScenarioError("f.toml", "agents[0].id", "duplicate id", "uav1")
+    error = ScenarioError("f.toml", "agents[1].id", "repeats the id of agents[0]", "uav1")
 
     copy = pickle.loads(pickle.dumps(error))
 
     assert (copy.source, copy.field, copy.problem, copy.value) == (
         "f.toml",
-        "agents[0].id",
-        "duplicate id",
+        "agents[1].id",
+        "repeats the id of agents[0]",
         "uav1",
     )
     assert str(copy) == str(error)
+
+
+def test_the_readme_scenario_example_parses_to_what_its_comments_say() -> None:
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    (example,) = [
+        block
+        for block in re.findall(r"```toml\n(.*?)```", readme, flags=re.DOTALL)
+        if "[[agents]]" in block
+    ]
+    scenario = parse_scenario(tomllib.loads(example), "README.md")
+    (agent,) = scenario.agents
+    assert agent.guidance.name == "cauchy" and agent.vehicle.name == "kinematic"
+    assert agent.vehicle.max_bank == pytest.approx(math.radians(35.0))
+    assert agent.course == pytest.approx(math.radians(45.0))
+    assert scenario.obstacles[0].protected_radius == 11.0

@@ -1,15 +1,17 @@
-"""Gain sensitivity grid (analysis.sensitivity) and its figure (viz.sensitivity_plot)."""
+"""Gain sensitivity grid (reports.sensitivity) and its figure (viz.sensitivity_plot)."""
 
 from __future__ import annotations
 
 import math
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from wingfield.analysis.sensitivity import (
+from wingfield.guidance import build_law
+from wingfield.reports.sensitivity import (
     DEFAULT_ENCOUNTERS,
     PAPER_K_REP0,
     PAPER_PROTECTED_RADIUS,
@@ -17,7 +19,6 @@ from wingfield.analysis.sensitivity import (
     SensitivityResult,
     sensitivity_grid,
 )
-from wingfield.guidance import GuidanceParams
 from wingfield.sim import simulate
 
 #: Two true collision courses of the default family.
@@ -64,16 +65,28 @@ def test_encounter_straight_tracks_meet_at_the_stated_time_and_miss(
     assert scenario.duration > encounter.goal_distance() / encounter.uav_speed
 
 
-def test_unmitigated_uav_passes_at_the_nominal_miss_distance() -> None:
-    family = (DEFAULT_ENCOUNTERS[0], DEFAULT_ENCOUNTERS[1])
-    result = sensitivity_grid(
-        [PAPER_K_REP0], [30.0], encounters=family, guidance=GuidanceParams(method="none")
-    )
-    expected = [abs(e.miss_fraction) for e in family]
+#: A true collision course and a nominal miss of half b.
+UNMITIGATED_FAMILY = (DEFAULT_ENCOUNTERS[0], DEFAULT_ENCOUNTERS[1])
+
+
+def _assert_passes_at_the_nominal_miss_distance(result: SensitivityResult) -> None:
+    expected = [abs(e.miss_fraction) for e in UNMITIGATED_FAMILY]
     # within the distance the two close in one step, over b
     assert result.separation_ratio[0, 0] == pytest.approx(expected, abs=0.05)
     assert result.reached.all()
     assert not result.succeeded.any()
+
+
+def test_grid_with_zero_gain_flies_straight_past_at_the_nominal_miss_distance() -> None:
+    # k_rep0 = 0 is the Cauchy law without repulsion: an unmitigated flight
+    result = sensitivity_grid([0.0], [30.0], encounters=UNMITIGATED_FAMILY)
+    _assert_passes_at_the_nominal_miss_distance(result)
+
+
+@pytest.mark.parametrize("method", ["none", "khatib"])
+def test_grid_refuses_a_law_without_the_gain_it_varies(method: str) -> None:
+    with pytest.raises(ValueError, match=f"varies k_rep0, which the law '{method}' does not have"):
+        sensitivity_grid([PAPER_K_REP0], [30.0], guidance=build_law(method))
 
 
 def test_small_grid_shapes_and_ranges(small_grid: SensitivityResult) -> None:
@@ -119,21 +132,18 @@ def test_practically_no_repulsion_fails_collision_courses_where_the_default_succ
 
 
 def test_parallel_workers_give_the_serial_result(small_grid: SensitivityResult) -> None:
-    parallel = sensitivity_grid(K_VALUES, RADII, encounters=COLLISION_COURSES, workers=2)
-    for name in (
-        "k_rep0_values",
-        "radius_values",
-        "reached",
-        "separation_ratio",
-        "extra_path_length",
-    ):
-        assert np.array_equal(getattr(parallel, name), getattr(small_grid, name)), name
+    # the first column only: two cells, one per worker
+    parallel = sensitivity_grid(K_VALUES, RADII[:1], encounters=COLLISION_COURSES, workers=2)
+    assert np.array_equal(parallel.k_rep0_values, small_grid.k_rep0_values)
+    assert np.array_equal(parallel.radius_values, small_grid.radius_values[:1])
+    for name in ("reached", "separation_ratio", "extra_path_length"):
+        assert np.array_equal(getattr(parallel, name), getattr(small_grid, name)[:, :1]), name
     assert parallel.encounters == small_grid.encounters
 
 
 def test_cell_matches_a_direct_simulation(small_grid: SensitivityResult) -> None:
     encounter = COLLISION_COURSES[1]
-    scenario = encounter.scenario(RADII[0], GuidanceParams(k_rep0=K_VALUES[1]))
+    scenario = encounter.scenario(RADII[0], build_law("cauchy", {"k_rep0": K_VALUES[1]}))
     trajectory = simulate(scenario)
     assert bool(trajectory.reached[0]) == bool(small_grid.reached[1, 0, 1])
     distance = np.hypot(*(trajectory.position[:, 0] - trajectory.obstacle_position[:, 0]).T)
@@ -206,10 +216,24 @@ def test_overtaking_encounter_is_accepted_and_finite() -> None:
     assert all(math.isfinite(value) for value in scenario.obstacles[0].position)
 
 
-def test_figure_has_two_labelled_annotated_heat_maps(small_grid: SensitivityResult) -> None:
+PAPER_CELL = (PAPER_K_REP0, PAPER_PROTECTED_RADIUS)
+
+
+def _outlines(figure: object) -> list[object]:
+    return [
+        patch
+        for ax in figure.axes  # type: ignore[attr-defined]
+        for patch in ax.patches
+        if patch.get_gid() == "paper_default"
+    ]
+
+
+def test_figure_has_two_labelled_annotated_heat_maps_with_the_marked_cell_outlined(
+    small_grid: SensitivityResult,
+) -> None:
     from wingfield.viz.sensitivity_plot import plot_sensitivity
 
-    figure = plot_sensitivity(small_grid)
+    figure = plot_sensitivity(small_grid, marked=PAPER_CELL)
     heat_maps = {ax.get_gid(): ax for ax in figure.axes if ax.get_gid()}
     assert set(heat_maps) == {"success_rate", "min_separation_ratio"}
     for gid, values in (
@@ -229,23 +253,72 @@ def test_figure_has_two_labelled_annotated_heat_maps(small_grid: SensitivityResu
         # the outline sits on the (k_rep0 = 30, b = 30) cell: row 1, column 1
         assert marks[0].get_xy() == pytest.approx((0.5, 0.5))
     assert "2 crossing encounters" in figure.get_suptitle()
+    assert "outlined" in figure.get_suptitle()
     figure.canvas.draw()
 
 
-def test_figure_marks_nothing_when_the_grid_lacks_the_paper_default(
+def test_figure_outlines_nothing_unless_the_caller_marks_a_cell(
+    small_grid: SensitivityResult,
+) -> None:
+    from wingfield.viz.sensitivity_plot import plot_sensitivity
+
+    figure = plot_sensitivity(small_grid)
+    assert _outlines(figure) == []
+    assert "outlined" not in figure.get_suptitle()
+
+
+def test_figure_marks_nothing_when_the_grid_lacks_the_marked_cell(
     small_grid: SensitivityResult,
 ) -> None:
     from wingfield.viz.sensitivity_plot import plot_sensitivity
 
     figure = plot_sensitivity(small_grid, marked=(45.0, 30.0), title="sweep")
-    assert not [p for ax in figure.axes for p in ax.patches if p.get_gid() == "paper_default"]
+    assert _outlines(figure) == []
     assert figure.get_suptitle() == "sweep"
+
+
+def test_figure_draws_any_gain_grid_with_the_protocol_attributes() -> None:
+    from wingfield.viz.sensitivity_plot import plot_sensitivity
+
+    # three gains by one radius, three encounters: not a SensitivityResult
+    grid = SimpleNamespace(
+        k_rep0_values=np.array([10.0, 20.0, 40.0]),
+        radius_values=np.array([25.0]),
+        encounters=("first", "second", "third"),
+        success_rate=np.array([[0.0], [2.0 / 3.0], [1.0]]),
+        min_separation_ratio=np.array([[0.25], [0.9], [1.5]]),
+    )
+    figure = plot_sensitivity(grid, marked=(40.0, 25.0))
+    heat_maps = {ax.get_gid(): ax for ax in figure.axes if ax.get_gid()}
+    success = {t.get_gid(): t.get_text() for t in heat_maps["success_rate"].texts}
+    assert success == {"cell:0:0": "0.00", "cell:1:0": "0.67", "cell:2:0": "1.00"}
+    separation = {t.get_gid(): t.get_text() for t in heat_maps["min_separation_ratio"].texts}
+    assert separation["cell:0:0"] == "0.25"
+    assert [t.get_text() for t in heat_maps["success_rate"].get_yticklabels()] == [
+        "10",
+        "20",
+        "40",
+    ]
+    (first, second) = _outlines(figure)
+    assert first.get_xy() == pytest.approx((-0.5, 1.5)) == second.get_xy()
+    assert "3 crossing encounters" in figure.get_suptitle()
 
 
 def test_modules_do_not_import_matplotlib_until_a_figure_is_drawn() -> None:
     code = (
-        "import sys, wingfield.analysis.sensitivity, wingfield.viz.sensitivity_plot; "
+        "import sys, wingfield.reports.sensitivity, wingfield.viz.sensitivity_plot; "
         "print('matplotlib' in sys.modules)"
+    )
+    output = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert output.strip() == "False"
+
+
+def test_figure_module_does_not_import_the_reports_layer() -> None:
+    code = (
+        "import sys, wingfield.viz.sensitivity_plot; "
+        "print(any(name.startswith('wingfield.reports') for name in sys.modules))"
     )
     output = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from golden import BASELINE, OTHER_CPU_TOLERANCE, SAME_CPU, digest
 
-from wingfield.guidance import GuidanceParams
+from wingfield.guidance import build_law
 from wingfield.io import builtin_scenario_names, load_scenario
 from wingfield.metrics import ScenarioMetrics, scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
@@ -33,7 +34,20 @@ def test_golden_table_covers_every_built_in_scenario() -> None:
 def test_built_in_scenario_keeps_the_promise_and_matches_golden_results(
     name: str, ratio: float, arrivals: list[float]
 ) -> None:
-    metrics = scenario_metrics(simulate(load_scenario(name)))
+    trajectory = simulate(load_scenario(name), engine="numpy")
+    baseline = BASELINE["simulate"][name]
+    assert trajectory.time.size == baseline["samples"]
+    if SAME_CPU:
+        flown = (trajectory.position, trajectory.course, trajectory.bank)
+        assert digest(*flown, trajectory.roll_rate, trajectory.bank_command) == baseline["digest"]
+    else:
+        np.testing.assert_allclose(
+            trajectory.position[-1], baseline["final_position"], atol=OTHER_CPU_TOLERANCE
+        )
+    metrics = scenario_metrics(trajectory)
+    assert metrics.min_separation_ratio == pytest.approx(
+        baseline["min_separation_ratio"], abs=1e-9
+    )
     assert metrics.all_reached
     assert metrics.violations == 0
     assert metrics.min_separation_ratio > 1.0
@@ -82,7 +96,7 @@ def test_bank_stays_within_the_limit_on_the_paper_scenarios() -> None:
     for name in PAPER_SCENARIOS:
         scenario = load_scenario(name)
         trajectory = simulate(scenario)
-        limit = scenario.agents[0].guidance.max_bank
+        limit = scenario.agents[0].vehicle.max_bank
         assert np.max(np.abs(trajectory.bank)) <= limit * (1 + 1e-6)
 
 
@@ -168,7 +182,7 @@ def test_moving_obstacles_fly_at_constant_velocity() -> None:
 def test_separation_is_measured_within_steps_not_only_at_samples() -> None:
     # two unmitigated UAVs at 25 m/s cross head-on with a 1 s step; at every sample they
     # are at least 25 m apart, yet they pass straight through each other
-    straight = GuidanceParams(method="none")
+    straight = build_law("none")
     agents = (
         AgentSpec(
             id="a",
@@ -220,3 +234,42 @@ def test_halving_dt_converges_on_a_scenario(name: str) -> None:
     assert separations[0.05] == pytest.approx(separations[0.025], abs=0.08)
     arrivals = {dt: float(run.time_to_goal[0]) for dt, run in runs.items()}
     assert arrivals[0.05] == pytest.approx(arrivals[0.025], abs=0.1)
+
+
+def test_stacked_worlds_fly_as_each_world_alone() -> None:
+    from wingfield.campaign.flight import fly_world
+    from wingfield.sim.world import World
+
+    scenarios = [
+        load_scenario("head-on", [f"agents.0.airspeed_mps={speed}"]) for speed in (15, 18)
+    ]
+    alone = [fly_world(World.from_scenario(scenario), engine="numpy") for scenario in scenarios]
+    together = fly_world(World.stack([World.from_scenario(s) for s in scenarios]), engine="numpy")
+    assert together.reached.all()
+    for row, flight in enumerate(alone):
+        np.testing.assert_array_equal(
+            together.pair_min_separation[row], flight.pair_min_separation[0]
+        )
+        np.testing.assert_array_equal(together.time_to_goal[row], flight.time_to_goal[0])
+        np.testing.assert_allclose(
+            together.extra_path_length[row], flight.extra_path_length[0], atol=1e-9
+        )
+    # the separations are the flights' own: the scenario metrics of the same flight agree
+    metrics = scenario_metrics(simulate(scenarios[1]))
+    assert together.min_separation[1] == pytest.approx(metrics.min_separation, abs=1e-9)
+    assert together.extra_path_length[1, 0] == pytest.approx(
+        metrics.agents[0].extra_path_length, abs=1e-9
+    )
+
+
+def test_worlds_of_other_shapes_or_laws_are_not_stacked() -> None:
+    from wingfield.sim.world import World
+
+    head_on = World.from_scenario(load_scenario("head-on"))
+    with pytest.raises(ValueError, match="only worlds of one shape fly together"):
+        World.stack([head_on, World.from_scenario(load_scenario("head-on-uavs"))])
+    khatib = World.from_scenario(load_scenario("head-on", ["guidance.method=khatib"]))
+    with pytest.raises(ValueError, match="other laws or vehicle models"):
+        World.stack([head_on, khatib])
+    with pytest.raises(ValueError, match="at least one world"):
+        World.stack([])

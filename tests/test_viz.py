@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wingfield.guidance import GuidanceParams
+from wingfield.guidance import build_law
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, Trajectory, simulate
 from wingfield.viz import plot_field, plot_roll, plot_trajectories, save_figure
@@ -71,7 +71,7 @@ def unmitigated() -> Trajectory:
                 goal=(600.0, 0.0),
                 airspeed=15.0,
                 protected_radius=20.0,
-                guidance=GuidanceParams(method="none"),
+                guidance=build_law("none"),
             ),
         ),
         obstacles=(ObstacleSpec(id="tower", position=(300.0, 5.0), protected_radius=30.0),),
@@ -255,8 +255,23 @@ def test_plot_roll_draws_the_bank_limits(crossing: Trajectory) -> None:
     limits = sorted(
         float(line.get_ydata()[0]) for line in ax.get_lines() if line.get_gid() == "bank_limit"
     )
-    limit = math.degrees(crossing.scenario.agents[0].guidance.max_bank)
+    limit = math.degrees(crossing.scenario.agents[0].vehicle.max_bank)
     assert limits == pytest.approx([-limit, limit])
+
+
+def test_plot_roll_draws_the_bank_limits_of_each_distinct_vehicle() -> None:
+    default = AgentSpec(id="default", start=(0.0, 0.0), goal=(300.0, 0.0))
+    gentle = AgentSpec(id="gentle", start=(0.0, 500.0), goal=(300.0, 500.0)).with_guidance(
+        {"max_bank": 0.5}
+    )
+    scenario = Scenario(name="two vehicles", duration=2.0, agents=(default, gentle))
+    (ax,) = plot_roll(simulate(scenario)).axes
+    limits = sorted(
+        float(line.get_ydata()[0]) for line in ax.get_lines() if line.get_gid() == "bank_limit"
+    )
+    wide, narrow = math.degrees(default.vehicle.max_bank), math.degrees(0.5)
+    assert wide > narrow
+    assert limits == pytest.approx([-wide, -narrow, narrow, wide])
 
 
 # ------------------------------------------------------------------------- field

@@ -1,7 +1,8 @@
 """wingfield: reactive collision avoidance for fixed-wing UAVs.
 
 The velocity-adaptive, elliptical (Cauchy-shaped) artificial potential field of
-Srivastava and Sujit, flown on a constant-airspeed coordinated-turn model.
+Srivastava and Sujit, flown on a constant-airspeed coordinated-turn model. See
+``docs/architecture.md`` for the layers and where new code goes.
 
 Examples
 --------
@@ -23,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _PUBLIC = {
-    "wrap_angle": "wingfield.angles",
+    "wrap_angle": "wingfield.geometry",
     "adaptive_gains": "wingfield.fields",
     "bounded_attraction": "wingfield.fields",
     "cauchy_force": "wingfield.fields",
@@ -33,14 +34,23 @@ _PUBLIC = {
     "linear_attraction": "wingfield.fields",
     "orbit_course": "wingfield.fields",
     "straight_line_course": "wingfield.fields",
-    "GuidanceParams": "wingfield.guidance",
-    "guidance_commands": "wingfield.guidance",
-    "FixedWingParams": "wingfield.models",
+    "GuidanceLaw": "wingfield.guidance",
+    "Observation": "wingfield.guidance",
+    "GuidanceCommand": "wingfield.guidance",
+    "PotentialFieldLaw": "wingfield.guidance",
+    "build_law": "wingfield.guidance",
+    "check_guidance_law": "wingfield.guidance",
+    "VehicleModel": "wingfield.models",
+    "CoordinatedTurn": "wingfield.models",
     "FixedWingState": "wingfield.models",
+    "HeadingAutopilot": "wingfield.models",
+    "build_vehicle": "wingfield.models",
+    "check_vehicle_model": "wingfield.models",
     "AgentSpec": "wingfield.sim",
     "ObstacleSpec": "wingfield.sim",
     "Scenario": "wingfield.sim",
     "Trajectory": "wingfield.sim",
+    "World": "wingfield.sim",
     "simulate": "wingfield.sim",
     "scenario_metrics": "wingfield.metrics",
     "ScenarioError": "wingfield.io",
@@ -49,19 +59,28 @@ _PUBLIC = {
 
 __all__ = [
     "AgentSpec",
-    "FixedWingParams",
+    "CoordinatedTurn",
     "FixedWingState",
-    "GuidanceParams",
+    "GuidanceCommand",
+    "GuidanceLaw",
+    "HeadingAutopilot",
+    "Observation",
     "ObstacleSpec",
+    "PotentialFieldLaw",
     "Scenario",
     "ScenarioError",
     "Trajectory",
+    "VehicleModel",
+    "World",
     "__version__",
     "adaptive_gains",
     "bounded_attraction",
+    "build_law",
+    "build_vehicle",
     "cauchy_force",
     "cauchy_potential",
-    "guidance_commands",
+    "check_guidance_law",
+    "check_vehicle_model",
     "khatib_force",
     "khatib_potential",
     "linear_attraction",
@@ -74,7 +93,6 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from wingfield.angles import wrap_angle
     from wingfield.fields import (
         adaptive_gains,
         bounded_attraction,
@@ -86,11 +104,26 @@ if TYPE_CHECKING:
         orbit_course,
         straight_line_course,
     )
-    from wingfield.guidance import GuidanceParams, guidance_commands
+    from wingfield.geometry import wrap_angle
+    from wingfield.guidance import (
+        GuidanceCommand,
+        GuidanceLaw,
+        Observation,
+        PotentialFieldLaw,
+        build_law,
+        check_guidance_law,
+    )
     from wingfield.io import ScenarioError, load_scenario
     from wingfield.metrics import scenario_metrics
-    from wingfield.models import FixedWingParams, FixedWingState
-    from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, Trajectory, simulate
+    from wingfield.models import (
+        CoordinatedTurn,
+        FixedWingState,
+        HeadingAutopilot,
+        VehicleModel,
+        build_vehicle,
+        check_vehicle_model,
+    )
+    from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, Trajectory, World, simulate
 
 
 def __getattr__(name: str) -> Any:

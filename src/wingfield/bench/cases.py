@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from wingfield.fields._vectors import FloatArray
-from wingfield.guidance import GuidanceParams
+from wingfield.geometry import FloatArray
 from wingfield.sim.scenario import AgentSpec, Scenario
+from wingfield.sim.world import World
 
 __all__ = [
     "CASES",
@@ -28,9 +28,13 @@ __all__ = [
     "SWARM_DT",
     "allpairs",
     "circle_scenario",
+    "compiled_flight",
+    "encounter_world",
     "encounters",
     "latency",
     "near_misses",
+    "numpy_flight",
+    "random_swarm",
     "swarm",
     "traffic",
     "traffic_scenario",
@@ -73,7 +77,7 @@ def _best_time(function: Callable[[], object], repeats: int) -> float:
     return best
 
 
-def _random_swarm(n_agents: int, seed: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:
+def random_swarm(n_agents: int, seed: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:
     rng = np.random.default_rng(seed)
     side = 200.0 * math.sqrt(n_agents)
     position = rng.uniform(0.0, side, (n_agents, 2))
@@ -90,7 +94,7 @@ def allpairs(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
     temporary exists: blocks of at most 2^20 pairs), ``probe`` (the compute-bound probe:
     the same pair arithmetic on inputs made from loop counters, no memory traffic).
     """
-    position, velocity, radius = _random_swarm(n_agents)
+    position, velocity, radius = random_swarm(n_agents)
     pairs = n_agents * (n_agents - 1)
     # short calls: many repetitions (about 2e8 pairs in all, 200 calls at N = 1000), the
     # best kept: on a shared machine the compiled calls of a few milliseconds are often
@@ -215,94 +219,30 @@ def traffic_scenario(n_agents: int, seed: int = 7) -> Scenario:
     )
 
 
-class NumpyTreeSwarm:
-    """The baseline stepper: library numpy functions for the law and the model, scipy's
-    cKDTree for the neighbours within the same cutoff as the compiled engine."""
-
-    def __init__(self, scenario: Scenario, cutoff: float) -> None:
-        from wingfield.models.fixed_wing import FixedWingParams, initial_state
-
-        agents = scenario.agents
-        self.params = agents[0].guidance
-        self.vehicle = FixedWingParams()
-        self.dt = scenario.dt
-        self.cutoff = cutoff
-        self.start = np.array([a.start for a in agents])
-        self.goal = np.array([a.goal for a in agents])
-        self.radius = np.array([a.protected_radius for a in agents])
-        self.goal_radius = np.array([a.resolved_goal_radius() for a in agents])
-        self.state = initial_state(
-            self.start, [a.initial_course() for a in agents], [a.airspeed for a in agents]
-        )
-        self.active = np.ones(len(agents), dtype=bool)
-
-    def step(self) -> None:
-        """One two-phase step of every flying agent."""
-        from scipy.spatial import cKDTree
-
-        from wingfield.guidance import (
-            attractive_force,
-            bank_command,
-            course_command,
-            repulsive_force,
-        )
-        from wingfield.models.fixed_wing import coordinated_turn_step
-        from wingfield.sim.simulate import closest_point_on_segment
-
-        state = self.state
-        flying = np.flatnonzero(self.active)
-        position = state.position[flying]
-        velocity = state.velocity[flying]
-        pairs = cKDTree(position).query_pairs(self.cutoff, output_type="ndarray")
-        first = np.concatenate((pairs[:, 0], pairs[:, 1]))
-        second = np.concatenate((pairs[:, 1], pairs[:, 0]))
-        push = repulsive_force(
-            (position[first] - position[second])[:, None, :],
-            (velocity[first] - velocity[second])[:, None, :],
-            self.radius[flying][second][:, None],
-            np.ones((first.size, 1), dtype=bool),
-            self.params,
-        )
-        force = attractive_force(position, self.goal[flying], self.start[flying], self.params)
-        force[:, 0] += np.bincount(first, push[:, 0], minlength=flying.size)
-        force[:, 1] += np.bincount(first, push[:, 1], minlength=flying.size)
-        course = np.arctan2(velocity[:, 1], velocity[:, 0])
-        command = np.zeros(self.active.size)
-        command[flying] = bank_command(
-            course_command(force, course),
-            state.course[flying],
-            state.airspeed[flying],
-            self.params,
-        )
-        moved = coordinated_turn_step(state, command, self.vehicle, self.dt)
-        keep = self.active
-        moved_position = np.where(keep[:, None], moved.position, state.position)
-        distance, _ = closest_point_on_segment(
-            state.position - self.goal, moved_position - self.goal
-        )
-        arrived = keep & (distance <= self.goal_radius)
-        self.state = type(state)(
-            moved_position,
-            np.where(keep, moved.course, state.course),
-            np.where(keep, moved.bank, state.bank),
-            np.where(keep, moved.roll_rate, state.roll_rate),
-            state.airspeed,
-        )
-        self.active = keep & ~arrived
-
-    def advance(self, steps: int) -> None:
-        """``steps`` steps, one after the other."""
-        for _ in range(steps):
-            self.step()
-
-
 def _cutoff() -> float:
-    from wingfield.kernels.cutoff import cutoff_radius
+    from wingfield.fields.cutoff import cutoff_radius
+    from wingfield.guidance import CauchyRepulsion
 
-    params = GuidanceParams()
+    repulsion = CauchyRepulsion()
     return cutoff_radius(
-        RADIUS, tolerance=TOLERANCE, gamma=params.gamma, tie_break_band=params.tie_break_band
+        RADIUS, tolerance=TOLERANCE, gamma=repulsion.gamma, tie_break_band=repulsion.band
     )
+
+
+def compiled_flight(scenario: Scenario, **options: Any) -> Any:
+    """The compiled engine flying ``scenario`` with the benchmarks' cutoff."""
+    from wingfield.sim.compiled import CompiledFlight
+
+    return CompiledFlight(World.from_scenario(scenario), cutoff_tolerance=TOLERANCE, **options)
+
+
+def numpy_flight(scenario: Scenario) -> Any:
+    """The numpy engine flying ``scenario``, each UAV considering the bodies within the
+    compiled engine's cutoff (found with a k-d tree): the same law."""
+    from wingfield.sim.flight import NumpyFlight
+    from wingfield.sim.neighbours import TreeNeighbours
+
+    return NumpyFlight(World.from_scenario(scenario), neighbours=TreeNeighbours(_cutoff()))
 
 
 #: Flights timed per swarm record (the best is reported): this shared machine's speed
@@ -327,32 +267,26 @@ def swarm(n_agents: int, engine: str, quick: bool = False) -> list[Record]:
     """The circle: N UAVs to their antipodes, the first 200 steps (50 with ``quick``).
 
     The best of :data:`SWARM_FLIGHTS` flights (one with ``quick``) is reported, with the
-    median as ``median_agent_steps_per_s``. Engines: ``kernel`` (:class:`CompiledSwarm`
-    with the default law), ``numpy+ckdtree`` (:class:`NumpyTreeSwarm`) and ``rvo2``
-    (RVO2's ORCA on the same circle, :mod:`wingfield.bench.rvo2`).
+    median as ``median_agent_steps_per_s``. Engines: ``kernel`` (the compiled engine,
+    :func:`compiled_flight`), ``numpy+ckdtree`` (the numpy engine on the bodies within the
+    same cutoff, :func:`numpy_flight`: the same law) and ``rvo2`` (RVO2's ORCA on the same
+    circle, :mod:`wingfield.bench.rvo2`).
     """
     steps = 50 if quick else 200
     flights = 1 if quick else SWARM_FLIGHTS
     scenario = circle_scenario(n_agents, duration=10_000.0)
     if engine == "kernel":
-        from wingfield.kernels.stepper import CompiledSwarm
-
-        warm = CompiledSwarm(circle_scenario(8, 100.0), cutoff_tolerance=TOLERANCE)
         start = time.perf_counter()
-        warm.step()
+        compiled_flight(circle_scenario(8, 100.0)).step()
         compile_s: float | None = time.perf_counter() - start
-        seconds = _flight_seconds(
-            lambda: CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE), steps, flights
-        )
+        seconds = _flight_seconds(lambda: compiled_flight(scenario), steps, flights)
         # separations in a further, untimed flight of the same steps
-        checked = CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE, count_violations=True)
-        for _ in range(steps + 1):
-            checked.step()
+        checked = compiled_flight(scenario, count_violations=True)
+        checked.advance(steps + 1)
         checked.finish()
         violations: int | None = checked.violations
     elif engine == "numpy+ckdtree":
-        cutoff = _cutoff()
-        seconds = _flight_seconds(lambda: NumpyTreeSwarm(scenario, cutoff), steps, flights)
+        seconds = _flight_seconds(lambda: numpy_flight(scenario), steps, flights)
         compile_s = None
         violations = None
     elif engine == "rvo2":
@@ -414,15 +348,12 @@ def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[
     """Random traffic flown until every UAV arrives (or three times the longest flight)."""
     if engine != "kernel":
         raise ValueError(f"traffic engine must be kernel, got {engine!r}")
-    from wingfield.kernels.stepper import CompiledSwarm
-
     scenario = traffic_scenario(n_agents)
-    limit = max(1, math.ceil(scenario.duration / scenario.dt - 1e-9))
-    warm = CompiledSwarm(circle_scenario(8, 100.0), cutoff_tolerance=TOLERANCE)
+    limit = scenario.n_steps
     start = time.perf_counter()
-    warm.step()
+    compiled_flight(circle_scenario(8, 100.0)).step()
     compile_s = time.perf_counter() - start
-    flown = CompiledSwarm(scenario, cutoff_tolerance=TOLERANCE, count_violations=True)
+    flown = compiled_flight(scenario, count_violations=True)
     agent_steps = 0
     start = time.perf_counter()
     while flown.steps_done < limit and flown.active.any():
@@ -456,7 +387,7 @@ NEAR_MISS_RATIOS = (1.2, 1.5)
 
 def near_misses(closest_ratio: FloatArray) -> dict[str, int]:
     """The UAVs that came within each of :data:`NEAR_MISS_RATIOS` protected radii of a
-    higher-numbered one (``CompiledSwarm.closest_ratio``): a smoother measure of safety
+    higher-numbered one (``CompiledFlight.closest_ratio``): a smoother measure of safety
     than the few violating pairs, at most the close pairs.
 
     Returns
@@ -471,7 +402,11 @@ def near_misses(closest_ratio: FloatArray) -> dict[str, int]:
 
 
 def latency(n_obstacles: int, engine: str, quick: bool = False) -> list[Record]:
-    """One UAV against ``n_obstacles`` moving bodies: one guidance call, p50 and p99 [us]."""
+    """One UAV against ``n_obstacles`` moving bodies: one guidance call (the law, the
+    autopilot), p50 and p99 [us]."""
+    from wingfield.guidance.registry import build_law
+    from wingfield.models.autopilot import HeadingAutopilot
+
     rng = np.random.default_rng(3)
     obstacle_position = rng.uniform(-1500.0, 1500.0, (n_obstacles, 2))
     obstacle_velocity = rng.normal(0.0, 8.0, (n_obstacles, 2))
@@ -479,37 +414,47 @@ def latency(n_obstacles: int, engine: str, quick: bool = False) -> list[Record]:
     position = np.array([10.0, -20.0])
     goal = np.array([3000.0, 400.0])
     course = 0.3
-    params = GuidanceParams()
+    law = build_law()
+    autopilot = HeadingAutopilot()
     calls = 2000 if quick else 20000
+    dt = 0.02  # the onboard rate: 50 Hz
     if engine == "kernel":
-        from wingfield.kernels.stepper import _one_command, guidance_parameter_row
+        from wingfield.kernels.autopilot import autopilot_record
+        from wingfield.kernels.law import law_record
+        from wingfield.kernels.onboard import OnboardMemory, bodies_of, onboard_command
 
-        # the onboard rate: 50 Hz; the memory holds a previous command
-        state = np.array([position[0], position[1], course, SPEED, 0.1])
-        row = guidance_parameter_row(params, 0.02)[None, :]
-        goal_row = goal[None, :]
+        records = (law_record(law, dt), autopilot_record(autopilot, dt))
+        bodies = bodies_of(obstacle_position, obstacle_velocity, obstacle_radius)
+        own = (float(position[0]), float(position[1]), course, SPEED)
+        target = (float(goal[0]), float(goal[1]))
+        # the memory holds a previous command
+        memory = OnboardMemory(0.1)
 
         def call() -> object:
-            return _one_command(
-                state, goal_row, obstacle_position, obstacle_velocity, obstacle_radius, row,
-                9.80665,
-            )  # fmt: skip
+            return onboard_command(own, target, bodies, records, memory, 9.80665)
 
         start = time.perf_counter()
         call()
         compile_s: float | None = time.perf_counter() - start
     elif engine == "numpy":
-        from wingfield.guidance import bank_command, guidance_commands
+        from wingfield.guidance.protocol import Observation
 
         velocity = SPEED * np.array([[math.cos(course), math.sin(course)]])
-        mask = np.ones((1, n_obstacles), dtype=bool)
+        observation = Observation(
+            position=position[None],
+            velocity=velocity,
+            goal=goal[None],
+            path_start=position[None],
+            body_position=obstacle_position[None],
+            body_velocity=obstacle_velocity[None],
+            body_radius=obstacle_radius[None],
+            body_mask=np.ones((1, n_obstacles), dtype=bool),
+        )
+        memory_numpy = law.initial_memory((1,))
 
         def call() -> object:
-            _, course_cmd = guidance_commands(
-                position[None], velocity, goal[None], position[None], obstacle_position,
-                obstacle_velocity, obstacle_radius, mask, params,
-            )  # fmt: skip
-            return bank_command(course_cmd, course, SPEED, params)
+            command, _ = law.command(observation, memory_numpy, dt)
+            return autopilot.command(command.course, command.authority, course, SPEED, 0.1, dt)
 
         compile_s = None
         calls = calls // 10
@@ -555,54 +500,71 @@ def _encounter_geometry(count: int, seed: int = 11) -> tuple[FloatArray, FloatAr
     return start, goal
 
 
-def encounters(count: int, engine: str, quick: bool = False) -> list[Record]:
-    """Batched pairwise encounters (dt = 0.05 s), each flown until both UAVs arrive."""
-    start, goal = _encounter_geometry(count)
-    if engine == "kernel":
-        from wingfield.kernels.stepper import fly_encounters
+def encounter_world(count: int, max_steps: int = 10_000) -> World:
+    """``count`` two-UAV encounters (:func:`_encounter_geometry`, dt = 0.05 s) as one world
+    of ``count`` runs, every UAV on the default law and vehicle."""
+    from wingfield.guidance.registry import build_law
+    from wingfield.models.registry import build_vehicle
+    from wingfield.sim.scenario import default_goal_radius
 
-        warm_start, warm_goal = _encounter_geometry(2)
+    start, goal = _encounter_geometry(count)
+    offset = goal - start
+    vehicle = build_vehicle()
+    both = np.arange(2, dtype=np.int64)
+    return World(
+        start=start,
+        goal=goal,
+        course=np.arctan2(offset[..., 1], offset[..., 0]),
+        airspeed=np.full((count, 2), SPEED),
+        goal_radius=np.full((count, 2), default_goal_radius(vehicle, SPEED)),
+        radius=np.full((count, 2), RADIUS),
+        obstacle_start=np.zeros((count, 0, 2)),
+        obstacle_velocity=np.zeros((count, 0, 2)),
+        n_steps=np.full(count, max_steps, dtype=np.int64),
+        dt=0.05,
+        laws=((build_law(), both),),
+        vehicles=((vehicle, both),),
+    )
+
+
+def encounters(count: int, engine: str, quick: bool = False) -> list[Record]:
+    """Batched pairwise encounters (dt = 0.05 s), each flown until both UAVs arrive, with
+    the campaigns' running metrics: the compiled engine (``kernel``, in parallel over the
+    encounters) against the numpy engine over the same batch (``numpy``)."""
+    from wingfield.metrics.running import RunningMetrics
+
+    world = encounter_world(count)
+
+    def fly(flight: Any) -> tuple[Any, RunningMetrics]:
+        metrics = RunningMetrics.empty(flight.world.n_runs, 2, 0)
+        steps = int(flight.world.n_steps[0])
+        if engine == "kernel":
+            flight.track_metrics(metrics)
+            flight.advance(steps)
+        else:
+            while flight.steps_done < steps and flight.active.any():
+                metrics.update(flight.step())
+        return flight, metrics
+
+    if engine == "kernel":
+        from wingfield.sim.compiled import CompiledFlight
+
         clock = time.perf_counter()
-        fly_encounters(warm_start, warm_goal, SPEED, RADIUS)
+        fly(CompiledFlight(encounter_world(2)))
         compile_s: float | None = time.perf_counter() - clock
-        clock = time.perf_counter()
-        result = fly_encounters(start, goal, SPEED, RADIUS)
-        seconds = time.perf_counter() - clock
-        steps = int(result.steps.sum())
-        all_reached = bool(result.reached.all())
-        violations = int(np.count_nonzero(result.min_separation_ratio < 1.0))
+        make: Callable[[], Any] = lambda: CompiledFlight(world)  # noqa: E731
     elif engine == "numpy":
-        from wingfield.metrics import scenario_metrics
-        from wingfield.sim.simulate import simulate
+        from wingfield.sim.flight import NumpyFlight
 
         compile_s = None
-        steps = 0
-        all_reached = True
-        violations = 0
-        clock = time.perf_counter()
-        for index in range(count):
-            scenario = Scenario(
-                name="encounter",
-                duration=400.0,
-                dt=0.05,
-                agents=tuple(
-                    AgentSpec(
-                        id=f"uav{agent}",
-                        start=(float(start[index, agent, 0]), float(start[index, agent, 1])),
-                        goal=(float(goal[index, agent, 0]), float(goal[index, agent, 1])),
-                        airspeed=SPEED,
-                        protected_radius=RADIUS,
-                    )
-                    for agent in range(2)
-                ),
-            )
-            trajectory = simulate(scenario)
-            steps += trajectory.time.size - 1
-            all_reached &= bool(trajectory.reached.all())
-            violations += int(scenario_metrics(trajectory).violations > 0)
-        seconds = time.perf_counter() - clock
+        make = lambda: NumpyFlight(world)  # noqa: E731
     else:
         raise ValueError(f"encounters engine must be kernel or numpy, got {engine!r}")
+    clock = time.perf_counter()
+    flight, metrics = fly(make())
+    seconds = time.perf_counter() - clock
+    steps = int(flight.steps_flown.sum())
+    violations = int(np.count_nonzero(metrics.separation[:, 0] < RADIUS))
     return [
         _record(
             "encounters",
@@ -610,7 +572,7 @@ def encounters(count: int, engine: str, quick: bool = False) -> list[Record]:
             2,
             steps=steps,
             agent_steps_per_s=2 * steps / seconds,
-            all_reached=all_reached,
+            all_reached=bool(flight.reached.all()),
             violations=violations,
             seconds=seconds,
             compile_s=compile_s,

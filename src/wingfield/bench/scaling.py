@@ -35,10 +35,9 @@ def _per_step(step: Any, steps: int) -> float:
 
 def measure(steps: int = 20) -> dict[str, list[tuple[int, float]]]:
     """Seconds per step for each engine and N."""
-    from wingfield.bench.cases import TOLERANCE, NumpyTreeSwarm, _cutoff, _random_swarm
     from wingfield.bench.cases import circle_scenario as circle
+    from wingfield.bench.cases import compiled_flight, numpy_flight, random_swarm
     from wingfield.kernels.field import all_pairs_force
-    from wingfield.kernels.stepper import CompiledSwarm
 
     result: dict[str, list[tuple[int, float]]] = {
         "swarm, compiled (cell grid)": [],
@@ -46,13 +45,13 @@ def measure(steps: int = 20) -> dict[str, list[tuple[int, float]]]:
         "all pairs field, compiled": [],
     }
     for n in KERNEL_SIZES:
-        swarm = CompiledSwarm(circle(n, 10_000.0), cutoff_tolerance=TOLERANCE)
+        swarm = compiled_flight(circle(n, 10_000.0))
         result["swarm, compiled (cell grid)"].append((n, _per_step(swarm.step, steps)))
     for n in BASELINE_SIZES:
-        baseline = NumpyTreeSwarm(circle(n, 10_000.0), _cutoff())
+        baseline = numpy_flight(circle(n, 10_000.0))
         result["swarm, numpy + cKDTree"].append((n, _per_step(baseline.step, max(3, steps // 4))))
     for n in ALLPAIRS_SIZES:
-        position, velocity, radius = _random_swarm(n)
+        position, velocity, radius = random_swarm(n)
         seconds = _per_step(lambda p=position, v=velocity, b=radius: all_pairs_force(p, v, b), 3)
         result["all pairs field, compiled"].append((n, seconds))
     return result
@@ -61,7 +60,7 @@ def measure(steps: int = 20) -> dict[str, list[tuple[int, float]]]:
 def plot(result: dict[str, list[tuple[int, float]]], out: str | Path) -> Path:
     """Draw the log-log plot of seconds per step against N and save it atomically."""
     from wingfield.viz import save_figure
-    from wingfield.viz._mpl import new_figure
+    from wingfield.viz.backend import new_figure
 
     figure = new_figure(figsize=(6.4, 4.4))
     axes = figure.add_subplot()

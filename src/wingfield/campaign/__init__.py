@@ -14,10 +14,9 @@ cluster is used.
 from __future__ import annotations
 
 from wingfield.campaign.engine import CampaignOutcome, default_workers, run_campaign
-from wingfield.campaign.faults import NACP_POSITION_SIGMA_M
+from wingfield.campaign.flight import BatchFlight, fly_batch, fly_world, unmitigated
 from wingfield.campaign.runs import RESULT_COLUMNS, run_batch
 from wingfield.campaign.sampling import BatchSetup, pairwise_geometry, sample_batch
-from wingfield.campaign.simulator import BatchFlight, fly_batch
 from wingfield.campaign.spec import (
     DEFAULT_VOLUMES,
     CampaignSpec,
@@ -29,7 +28,6 @@ from wingfield.campaign.summary import paired_risk_ratio, summarize, wilson_inte
 
 __all__ = [
     "DEFAULT_VOLUMES",
-    "NACP_POSITION_SIGMA_M",
     "RESULT_COLUMNS",
     "BatchFlight",
     "BatchSetup",
@@ -40,11 +38,13 @@ __all__ = [
     "PairwiseEncounter",
     "default_workers",
     "fly_batch",
+    "fly_world",
     "paired_risk_ratio",
     "pairwise_geometry",
     "run_batch",
     "run_campaign",
     "sample_batch",
     "summarize",
+    "unmitigated",
     "wilson_interval",
 ]

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from wingfield._atomic import write_text_atomic
+from wingfield.atomic import write_text_atomic
 from wingfield.campaign.results import completed_batches, prepare_folder, read_runs, write_part
 from wingfield.campaign.runs import run_batch
 from wingfield.campaign.spec import CampaignSpec
@@ -67,9 +67,17 @@ def _in_process(spec: CampaignSpec, pending: list[int]) -> Iterator[tuple[int, C
         yield index, run_batch(spec, index)
 
 
+def _one_thread_each() -> None:
+    """In a worker process: the compiled engine on one thread (the workers share the
+    cores; the batches' results do not depend on the threads)."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+
+
 def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tuple[int, Columns]]:
     # a bounded number of batches in flight keeps memory flat for huge campaigns
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("spawn"), initializer=_one_thread_each
+    ) as pool:
         queue = iter(pending)
         running: dict[Future[Columns], int] = {}
 

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from wingfield._atomic import atomic_path, write_text_atomic
+from wingfield.atomic import atomic_path, write_text_atomic
 from wingfield.campaign.spec import CampaignSpec
 
 __all__ = [

@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from wingfield.campaign.flight import BatchFlight, fly_batch, unmitigated
 from wingfield.campaign.sampling import sample_batch
-from wingfield.campaign.simulator import BatchFlight, fly_batch, unmitigated
 from wingfield.campaign.spec import CampaignSpec
 
-__all__ = ["RESULT_COLUMNS", "run_batch"]
+__all__ = ["RESULT_COLUMNS", "engine_of", "run_batch"]
 
 #: Result columns of every run, after the run id and the sampled parameters.
 RESULT_COLUMNS: tuple[str, ...] = (
@@ -58,6 +58,16 @@ def _own(flight: BatchFlight, multi: bool) -> dict[str, NDArray[np.generic]]:
     }
 
 
+def engine_of(spec: CampaignSpec) -> str:
+    """The engine that flies the campaign's law: ``"compiled"`` when it flies the law and
+    the vehicle, ``"numpy"`` otherwise (the same for every batch). The unmitigated flight
+    of each batch (no avoidance) chooses its engine the same way, for its own law."""
+    from wingfield.sim.compiled import unsupported
+
+    world = sample_batch(spec, np.zeros(1, dtype=np.int64)).world
+    return "compiled" if unsupported(world) is None else "numpy"
+
+
 def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
     """Fly batch ``index`` of a campaign, with the law and unmitigated.
 
@@ -78,8 +88,8 @@ def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
     start, stop = spec.batch_range(index)
     setup = sample_batch(spec, np.arange(start, stop, dtype=np.int64))
     multi = spec.encounter.kind == "multi"
-    guided = _own(fly_batch(setup, spec.guidance, spec.dt), multi)
-    plain = _own(fly_batch(setup, unmitigated(spec.guidance), spec.dt, faults=False), multi)
+    guided = _own(fly_batch(setup, spec.guidance), multi)
+    plain = _own(fly_batch(setup, unmitigated(spec.guidance), faults=False), multi)
     columns: dict[str, NDArray[np.generic]] = {"run_id": setup.run_id}
     columns.update(setup.parameters)
     columns.update(guided)

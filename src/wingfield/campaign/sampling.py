@@ -30,8 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from wingfield.campaign.spec import CampaignSpec, MultiEncounter, PairwiseEncounter
-from wingfield.fields._vectors import FloatArray
-from wingfield.guidance import GRAVITY
+from wingfield.geometry import FloatArray
+from wingfield.sim.scenario import default_goal_radius
+from wingfield.sim.world import World
 
 __all__ = [
     "PAIRWISE_PARAMETERS",
@@ -85,25 +86,14 @@ def fault_key(seed: int, run_id: int) -> int:
 
 @dataclass(frozen=True)
 class BatchSetup:
-    """Everything the batched simulator needs for B runs of N agents and M obstacles.
+    """B sampled runs: the world they fly, their fault levels and their parameters.
 
     Attributes
     ----------
     run_id : ndarray of int64, shape (B,)
-    start, goal : ndarray, shape (B, N, 2)
-        [m]
-    course : ndarray, shape (B, N)
-        Initial course [rad] (toward the goal).
-    airspeed : ndarray, shape (B, N)
-        [m/s]
-    goal_radius : ndarray, shape (B, N)
-        [m]
-    obstacle_start, obstacle_velocity : ndarray, shape (B, M, 2)
-        [m], [m/s]
-    radius : ndarray, shape (B, N + M)
-        Protected radius of every body, agents first [m].
-    n_steps : ndarray of int64, shape (B,)
-        Steps each run lasts at most.
+    world : World
+        Starts, goals, obstacles and step counts of each run, every UAV running the
+        campaign's law on its vehicle.
     position_noise : ndarray, shape (B,)
         [m]
     latency_steps, interval_steps : ndarray of int64, shape (B,)
@@ -115,15 +105,7 @@ class BatchSetup:
     """
 
     run_id: NDArray[np.int64]
-    start: FloatArray
-    goal: FloatArray
-    course: FloatArray
-    airspeed: FloatArray
-    goal_radius: FloatArray
-    obstacle_start: FloatArray
-    obstacle_velocity: FloatArray
-    radius: FloatArray
-    n_steps: NDArray[np.int64]
+    world: World
     position_noise: FloatArray
     latency_steps: NDArray[np.int64]
     interval_steps: NDArray[np.int64]
@@ -145,11 +127,6 @@ class BatchSetup:
 def _uniform(bounds: tuple[float, float], unit: float) -> float:
     low, high = bounds
     return low + (high - low) * unit
-
-
-def _goal_radius(airspeed: float, max_bank: float) -> float:
-    # the default of AgentSpec.resolved_goal_radius
-    return max(10.0, airspeed**2 / (GRAVITY * math.tan(max_bank)))
 
 
 def _pairwise(encounter: PairwiseEncounter, rng: np.random.Generator) -> dict[str, float]:
@@ -274,7 +251,6 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
     obstacle_velocity = np.zeros((size, n_obstacles, 2))
     n_steps = np.zeros(size, dtype=np.int64)
     rows: list[dict[str, float]] = []
-    max_bank = spec.guidance.max_bank
     for row, run_id in enumerate(run_ids.tolist()):
         rng = run_stream(spec.seed, run_id, _STREAM_ENCOUNTER)
         agents: list[tuple[tuple[float, float], tuple[float, float], float]] = []
@@ -321,7 +297,7 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
                 agent_goal[1] - agent_start[1], agent_goal[0] - agent_start[0]
             )
             airspeed[row, index] = speed
-            goal_radius[row, index] = _goal_radius(speed, max_bank)
+            goal_radius[row, index] = default_goal_radius(spec.vehicle, speed)
         n_steps[row] = _steps(duration, spec.dt)
         values["duration_s"] = duration
         values.update(_fault_levels(spec, run_id))
@@ -335,17 +311,24 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
     with np.errstate(divide="ignore"):
         period = np.where(rate > 0.0, np.rint(1.0 / (np.where(rate > 0, rate, 1.0) * spec.dt)), 1)
     radius = np.full((size, n_agents + n_obstacles), encounter.protected_radius)
-    return BatchSetup(
-        run_id=np.asarray(run_ids, dtype=np.int64),
+    everyone = np.arange(n_agents, dtype=np.int64)
+    world = World(
         start=start,
         goal=goal,
         course=course,
         airspeed=airspeed,
         goal_radius=goal_radius,
+        radius=radius,
         obstacle_start=obstacle_start,
         obstacle_velocity=obstacle_velocity,
-        radius=radius,
         n_steps=n_steps,
+        dt=spec.dt,
+        laws=((spec.guidance, everyone),),
+        vehicles=((spec.vehicle, everyone),),
+    )
+    return BatchSetup(
+        run_id=np.asarray(run_ids, dtype=np.int64),
+        world=world,
         position_noise=noise,
         latency_steps=np.rint(latency / spec.dt).astype(np.int64),
         interval_steps=np.maximum(1, period).astype(np.int64),

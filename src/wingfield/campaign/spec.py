@@ -2,8 +2,9 @@
 
 A campaign is ``runs`` encounters, each drawn from the run's own random stream (see
 :mod:`wingfield.campaign.sampling`), each flown twice: with the guidance law and
-unmitigated (``method = "none"``). Files are parsed into these classes at the edge
-(:mod:`wingfield.io.campaign_file`).
+unmitigated (the law ``"none"``). Files are parsed into these classes at the edge
+(:mod:`wingfield.io.campaign_file`); every field declares its constraint
+(:mod:`wingfield.validation`).
 """
 
 from __future__ import annotations
@@ -12,8 +13,20 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from wingfield._validation import require_choice, require_non_negative, require_positive
-from wingfield.guidance import GuidanceParams
+from wingfield.guidance.protocol import GuidanceLaw
+from wingfield.guidance.registry import build_law, law_values
+from wingfield.models.protocol import VehicleModel
+from wingfield.models.registry import build_vehicle, vehicle_values
+from wingfield.validation import (
+    FieldError,
+    check_fields,
+    choice,
+    count,
+    levels,
+    quantity,
+    span,
+    text,
+)
 
 __all__ = [
     "DEFAULT_BATCH_SIZE",
@@ -32,26 +45,6 @@ INTRUDER_KINDS: tuple[str, ...] = ("non-cooperative", "cooperative")
 #: Default horizontal safety volumes [m]: near mid-air collision (500 ft) and well clear
 #: (2000 ft), counted on the closest approach of each run.
 DEFAULT_VOLUMES: tuple[tuple[str, float], ...] = (("nmac", 152.4), ("well_clear", 609.6))
-
-
-def _range(name: str, value: tuple[float, float], *, positive: bool = False) -> None:
-    if len(value) != 2:
-        raise ValueError(f"{name} must be a [lo, hi] pair, got {value!r}")
-    low, high = value
-    for bound in value:
-        if positive:
-            require_positive(name, bound)
-        else:
-            require_non_negative(name, bound)
-    if low > high:
-        raise ValueError(f"{name} must have lo <= hi, got {value!r}")
-
-
-def _levels(name: str, value: tuple[float, ...]) -> None:
-    if not value:
-        raise ValueError(f"{name} needs at least one level, got {value!r}")
-    for level in value:
-        require_non_negative(name, level)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,28 +72,17 @@ class PairwiseEncounter:
         The goals lie on the straight tracks this long past the closest approach [s].
     """
 
-    intruder: str = "non-cooperative"
-    own_airspeed: tuple[float, float] = (12.0, 25.0)
-    intruder_airspeed: tuple[float, float] = (10.0, 30.0)
-    crossing_angle: tuple[float, float] = (0.0, math.pi)
-    miss_distance: tuple[float, float] = (0.0, 100.0)
-    time_to_cpa: tuple[float, float] = (30.0, 60.0)
-    protected_radius: float = 30.0
-    time_after_cpa: float = 20.0
+    intruder: str = choice("non-cooperative", INTRUDER_KINDS)
+    own_airspeed: tuple[float, float] = span((12.0, 25.0), unit="m/s", low=0.0, low_open=True)
+    intruder_airspeed: tuple[float, float] = span((10.0, 30.0), unit="m/s", low=0.0, low_open=True)
+    crossing_angle: tuple[float, float] = span((0.0, math.pi), unit="rad", low=0.0, high=math.pi)
+    miss_distance: tuple[float, float] = span((0.0, 100.0), unit="m", low=0.0)
+    time_to_cpa: tuple[float, float] = span((30.0, 60.0), unit="s", low=0.0, low_open=True)
+    protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
+    time_after_cpa: float = quantity(20.0, unit="s", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        require_choice("intruder", self.intruder, INTRUDER_KINDS)
-        _range("own_airspeed", self.own_airspeed, positive=True)
-        _range("intruder_airspeed", self.intruder_airspeed, positive=True)
-        _range("crossing_angle", self.crossing_angle)
-        if self.crossing_angle[1] > math.pi + 1e-12:
-            raise ValueError(
-                f"crossing_angle must lie within [0, pi], got {self.crossing_angle!r}"
-            )
-        _range("miss_distance", self.miss_distance)
-        _range("time_to_cpa", self.time_to_cpa, positive=True)
-        require_positive("protected_radius", self.protected_radius)
-        require_positive("time_after_cpa", self.time_after_cpa)
+        check_fields(self)
 
     @property
     def kind(self) -> str:
@@ -135,39 +117,36 @@ class MultiEncounter:
     min_start_separation : float
         Starts closer than this are redrawn [m]; no less than ``protected_radius``.
     min_path_length : float
-        Goals closer than this to their start are redrawn [m].
+        Goals closer than this to their start are redrawn [m]; no more than ``area``.
     """
 
-    agents: int = 4
-    area: float = 2000.0
-    airspeed: tuple[float, float] = (12.0, 25.0)
-    protected_radius: float = 30.0
-    min_start_separation: float = 200.0
-    min_path_length: float = 1000.0
+    agents: int = count(4, low=2)
+    area: float = quantity(2000.0, unit="m", low=0.0, low_open=True)
+    airspeed: tuple[float, float] = span((12.0, 25.0), unit="m/s", low=0.0, low_open=True)
+    protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
+    min_start_separation: float = quantity(200.0, unit="m", low=0.0)
+    min_path_length: float = quantity(1000.0, unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        if isinstance(self.agents, bool) or not isinstance(self.agents, int) or self.agents < 2:
-            raise ValueError(f"agents must be an integer of at least 2, got {self.agents!r}")
-        require_positive("area", self.area)
-        _range("airspeed", self.airspeed, positive=True)
-        require_positive("protected_radius", self.protected_radius)
-        require_non_negative("min_start_separation", self.min_start_separation)
+        check_fields(self)
         if self.min_start_separation < self.protected_radius:
-            raise ValueError(
-                f"min_start_separation must be at least protected_radius "
-                f"({self.protected_radius:g}), got {self.min_start_separation!r}"
+            raise FieldError(
+                "min_start_separation",
+                self.min_start_separation,
+                f"must be at least protected_radius ({self.protected_radius:g} m)",
             )
-        require_positive("min_path_length", self.min_path_length)
         if self.min_path_length > self.area:
-            raise ValueError(
-                f"min_path_length must not exceed area ({self.area:g}), "
-                f"got {self.min_path_length!r}"
+            raise FieldError(
+                "min_path_length",
+                self.min_path_length,
+                f"must not exceed area ({self.area:g} m)",
             )
         # starts drawn in the square must be able to keep their distance
         if self.agents * (self.min_start_separation**2) > 0.5 * self.area**2:
-            raise ValueError(
-                f"min_start_separation is too large for {self.agents} UAVs in the area, "
-                f"got {self.min_start_separation!r}"
+            raise FieldError(
+                "min_start_separation",
+                self.min_start_separation,
+                f"is too large for {self.agents} UAVs in the area",
             )
 
     @property
@@ -206,24 +185,18 @@ class FaultSpec:
         Probability that a report is lost, in [0, 1).
     """
 
-    position_noise: tuple[float, ...] = (0.0,)
-    latency: tuple[float, ...] = (0.0,)
-    update_rate: tuple[float, ...] = (0.0,)
-    dropout_probability: tuple[float, ...] = (0.0,)
+    position_noise: tuple[float, ...] = levels((0.0,), unit="m", low=0.0)
+    latency: tuple[float, ...] = levels((0.0,), unit="s", low=0.0)
+    update_rate: tuple[float, ...] = levels((0.0,), unit="Hz", low=0.0)
+    dropout_probability: tuple[float, ...] = levels((0.0,), low=0.0, high=1.0, high_open=True)
 
     def __post_init__(self) -> None:
-        _levels("position_noise", self.position_noise)
-        _levels("latency", self.latency)
-        _levels("update_rate", self.update_rate)
-        _levels("dropout_probability", self.dropout_probability)
-        for level in self.dropout_probability:
-            if level >= 1.0:
-                raise ValueError(f"dropout_probability must be below 1, got {level!r}")
+        check_fields(self)
 
     @property
     def swept(self) -> tuple[str, ...]:
         """Names of the fields with more than one level."""
-        return tuple(name for name, levels in self.fields().items() if len(levels) > 1)
+        return tuple(name for name, values in self.fields().items() if len(values) > 1)
 
     def fields(self) -> dict[str, tuple[float, ...]]:
         """Field name -> levels, in the fixed order the runs draw them."""
@@ -233,6 +206,16 @@ class FaultSpec:
             "update_rate": self.update_rate,
             "dropout_probability": self.dropout_probability,
         }
+
+
+def _default_law() -> GuidanceLaw:
+    law: GuidanceLaw = build_law()
+    return law
+
+
+def _default_vehicle() -> VehicleModel:
+    vehicle: VehicleModel = build_vehicle()
+    return vehicle
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -247,11 +230,13 @@ class CampaignSpec:
     seed : int
         Root seed, non-negative; a run is reproducible from ``(seed, run_id)`` alone.
     encounter : PairwiseEncounter or MultiEncounter
-    guidance : GuidanceParams
-        The law flown with avoidance (its ``method`` must not be ``"none"``).
+    guidance : GuidanceLaw
+        The law flown with avoidance (not ``"none"``).
+    vehicle : VehicleModel
+        How every UAV flies.
     faults : FaultSpec
     dt : float
-        Simulation step [s].
+        Simulation step [s], at most 1 s.
     batch_size : int
         Runs per batch and part file. Part of the campaign's identity: a resumed
         campaign must use the same value.
@@ -262,41 +247,35 @@ class CampaignSpec:
     description : str
     """
 
-    name: str
-    runs: int
-    seed: int
+    name: str = text()
+    runs: int = count()
+    seed: int = count(low=0)
     encounter: PairwiseEncounter | MultiEncounter = field(default_factory=PairwiseEncounter)
-    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    guidance: GuidanceLaw = field(default_factory=_default_law)
+    vehicle: VehicleModel = field(default_factory=_default_vehicle)
     faults: FaultSpec = field(default_factory=FaultSpec)
-    dt: float = 0.05
-    batch_size: int = DEFAULT_BATCH_SIZE
+    dt: float = quantity(0.05, unit="s", low=0.0, high=1.0, low_open=True)
+    batch_size: int = count(DEFAULT_BATCH_SIZE)
     volumes: tuple[tuple[str, float], ...] = DEFAULT_VOLUMES
-    bootstrap_samples: int = 2000
-    description: str = ""
+    bootstrap_samples: int = count(2000)
+    description: str = text("", required=False)
 
     def __post_init__(self) -> None:
-        if not self.name.strip():
-            raise ValueError("name must not be empty")
-        for key in ("runs", "batch_size", "bootstrap_samples"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{key} must be a positive integer, got {value!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if self.guidance.method == "none":
-            raise ValueError(
-                "method must not be 'none': every run is also flown unmitigated for comparison"
+        check_fields(self)
+        if self.guidance.name == "none":
+            raise FieldError(
+                "method",
+                "none",
+                "must not be 'none': every run is also flown unmitigated for comparison",
             )
-        require_positive("dt", self.dt)
-        if self.dt > 1.0:
-            raise ValueError(f"dt must not exceed 1 s, got {self.dt!r}")
         names = [name for name, _ in self.volumes]
         if len(set(names)) != len(names):
-            raise ValueError(f"volumes must have unique names, got {names!r}")
+            raise FieldError("volumes", names, "must have unique names")
         for volume_name, radius in self.volumes:
             if not volume_name:
-                raise ValueError("volumes must have non-empty names")
-            require_positive(f"volumes.{volume_name}", radius)
+                raise FieldError("volumes", volume_name, "must have non-empty names")
+            if not (math.isfinite(radius) and radius > 0.0):
+                raise FieldError(f"volumes.{volume_name}", radius, "must be a positive radius")
 
     @property
     def n_batches(self) -> int:
@@ -313,10 +292,17 @@ class CampaignSpec:
 
         Two specs with the same identity produce the same rows; ``--resume`` checks it.
         """
-        data = asdict(self)
-        data["encounter"] = {"kind": self.encounter.kind, **data["encounter"]}
-        for key in ("description", "bootstrap_samples", "volumes"):
-            data.pop(key)
+        data: dict[str, Any] = {
+            "name": self.name,
+            "runs": self.runs,
+            "seed": self.seed,
+            "encounter": {"kind": self.encounter.kind, **asdict(self.encounter)},
+            "guidance": {"method": self.guidance.name, **law_values(self.guidance)},
+            "vehicle": {"model": self.vehicle.name, **vehicle_values(self.vehicle)},
+            "faults": asdict(self.faults),
+            "dt": self.dt,
+            "batch_size": self.batch_size,
+        }
         result: dict[str, Any] = _plain(data)
         return result
 

@@ -7,7 +7,12 @@ import json
 import sys
 from typing import Any
 
+from wingfield.commands.common import prepare_kernels
+
 __all__ = ["add_parser"]
+
+#: The kernel families the benchmarks run.
+FAMILIES_TO_PREPARE = ("step", "onboard", "field", "neighbours")
 
 
 def _command_bench(arguments: argparse.Namespace) -> int:
@@ -25,6 +30,9 @@ def _command_bench(arguments: argparse.Namespace) -> int:
 
     def progress(job: tuple[str, str, int]) -> None:
         print(f"bench: {job[0]} {job[1]} {job[2]}", file=sys.stderr, flush=True)
+
+    # every kernel family once, before the jobs (each in a fresh process) load them
+    prepare_kernels(FAMILIES_TO_PREPARE, parallel=True)
 
     records: list[dict[str, Any]] = run_jobs(jobs, arguments.quick, progress=progress)
     if arguments.json:
@@ -45,7 +53,11 @@ def add_parser(commands: Any) -> None:
         "swarm case also flies RVO2 (ORCA) on its circle where RVO2's sources are installed "
         "(pip install 'wingfield[rvo2]') and a C++ compiler with OpenMP is at hand.",
     )
-    bench.add_argument("--quick", action="store_true", help="small sizes, well under a minute")
+    bench.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes: about a minute (two on a first run, which compiles the kernels)",
+    )
     bench.add_argument("--json", action="store_true", help="print a JSON list of records")
     bench.add_argument(
         "--case",

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from wingfield.commands import worker_count
+from wingfield.commands.common import prepare_kernels, worker_count
 
 __all__ = ["add_parser"]
 
@@ -17,11 +17,15 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from wingfield.campaign import run_campaign
+    from wingfield.campaign.runs import engine_of
     from wingfield.io.campaign_file import load_campaign
 
     if arguments.workers is not None and arguments.scheduler is not None:
         raise ValueError("--workers and --scheduler exclude each other: the cluster has its own")
     spec = load_campaign(arguments.spec)
+    if engine_of(spec) == "compiled":
+        # once, here, before the workers start: they load the kernels from the cache
+        prepare_kernels(("step",))
     with tqdm(
         total=spec.runs,
         desc=spec.name,
@@ -53,7 +57,7 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
 
 
 def _summary_text(summary: dict[str, Any]) -> str:
-    from wingfield.io.campaign_report import format_interval
+    from wingfield.reports.campaign import format_interval
 
     if not summary.get("completed"):
         return f"{summary['name']}: no completed runs"
@@ -78,7 +82,7 @@ def _summary_text(summary: dict[str, Any]) -> str:
 
 
 def _command_report(arguments: argparse.Namespace) -> int:
-    from wingfield.io.campaign_report import write_report
+    from wingfield.reports.campaign import write_report
 
     path = write_report(Path(arguments.dir))
     print(f"wrote {path}")

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from typing import Any
 
-from wingfield.commands import worker_count
+from wingfield.commands.common import elapsed_reporter, worker_count
 
 __all__ = ["add_parser"]
 
@@ -36,16 +35,9 @@ def add_parser(commands: Any) -> None:
 
 
 def _run(arguments: argparse.Namespace) -> int:
-    import time
+    from wingfield.reports.reproduction import reproduce
 
-    from wingfield.reproduce import reproduce
-
-    start = time.perf_counter()
-
-    def say(message: str) -> None:
-        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
-
-    result = reproduce(arguments.out, workers=arguments.workers, progress=say)
+    result = reproduce(arguments.out, workers=arguments.workers, progress=elapsed_reporter())
     for path in result.figures:
         print(f"wrote {path}")
     print(f"wrote {result.report}")

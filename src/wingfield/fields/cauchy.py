@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wingfield.fields._vectors import FloatArray, as_vectors, norm, stack
+from wingfield.geometry import FloatArray, as_vectors, norm, stack
 
 __all__ = [
     "DEFAULT_GAMMA",

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wingfield.fields._vectors import FloatArray, as_vectors, norm
+from wingfield.geometry import FloatArray, as_vectors, norm
 
 __all__ = ["khatib_force", "khatib_potential"]
 

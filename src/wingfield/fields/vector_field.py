@@ -14,8 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wingfield.angles import wrap_angle
-from wingfield.fields._vectors import FloatArray, as_vectors, norm
+from wingfield.geometry import FloatArray, as_vectors, norm, wrap_angle
 
 __all__ = [
     "DEFAULT_COURSE_AT_INFINITY",

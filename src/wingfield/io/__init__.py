@@ -1,4 +1,12 @@
-"""Files at the edge: scenario files parsed into validated objects."""
+"""Files at the edge: scenario and campaign files parsed into validated objects, results
+written out.
+
+- :mod:`~wingfield.io.schema`: the file keys, units and errors, from the classes'
+  declarations;
+- :mod:`~wingfield.io.scenario_file`, :mod:`~wingfield.io.campaign_file`: the two file
+  kinds, and the built-in scenarios;
+- :mod:`~wingfield.io.results`: metrics as JSON, trajectories as CSV or Parquet.
+"""
 
 from wingfield.io.scenario_file import (
     DEFAULT_AGENT_RADIUS,
@@ -11,6 +19,7 @@ from wingfield.io.scenario_file import (
     list_builtin_scenarios,
     load_scenario,
     parse_scenario,
+    vehicle_defaults,
 )
 
 __all__ = [
@@ -24,4 +33,5 @@ __all__ = [
     "list_builtin_scenarios",
     "load_scenario",
     "parse_scenario",
+    "vehicle_defaults",
 ]

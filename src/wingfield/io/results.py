@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from wingfield.io.atomic import atomic_path
+from wingfield.atomic import atomic_path
 from wingfield.metrics import AgentMetrics, PairMetrics, ScenarioMetrics
 from wingfield.sim.trajectory import Trajectory
 

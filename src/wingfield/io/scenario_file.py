@@ -2,11 +2,13 @@
 
 A scenario file names its quantities in the units a person writes (``duration_s``,
 ``max_bank_deg``); the parser converts them to SI units and radians, checks every value,
-and builds the frozen dataclasses of :mod:`wingfield.sim.scenario`. Every problem is
-raised as a :class:`ScenarioError` that names the file, the dotted path of the field and
-the bad value, for example ``head-on.toml: agents[1].airspeed_mps: must be positive
-(got -3.0)``; a key in degrees is explained in degrees (``guidance.max_bank_deg:
-max_bank_deg must lie in (0, 90) deg (got 95)``).
+and builds the frozen dataclasses of :mod:`wingfield.sim.scenario`, the guidance law of
+:mod:`wingfield.guidance` and the vehicle model of :mod:`wingfield.models`. The keys, their
+units and their constraints come from the declarations of those classes
+(:mod:`wingfield.io.schema`). Every problem is raised as a :class:`ScenarioError` that
+names the file, the dotted path of the field and the bad value, for example
+``head-on.toml: agents[1].airspeed_mps: must be positive (got -3.0)``; a key in degrees is
+explained in degrees (``guidance.max_bank_deg: must lie in (0, 90) deg (got 95)``).
 
 The format::
 
@@ -16,9 +18,13 @@ The format::
     dt_s = 0.05                   # optional (DEFAULT_DT), > 0 and <= duration_s
 
     [guidance]                    # optional: the law every agent runs
-    method = "cauchy"             # one of wingfield.guidance.METHODS
-    max_bank_deg = 35.0           # -> GuidanceParams.max_bank [rad]
-    # ... any key of guidance_defaults()
+    method = "cauchy"             # a registered law (wingfield.guidance.METHODS)
+    max_bank_deg = 35.0           # -> the autopilot's max_bank [rad]
+    # ... the keys of the law's stages and of the vehicle's autopilot (guidance_defaults())
+
+    [vehicle]                     # optional: how every agent flies
+    model = "kinematic"           # a registered model (wingfield.models.VEHICLES)
+    # ... the model's own keys (vehicle_defaults())
 
     [[agents]]                    # at least one
     id = "uav1"                   # required, unique among agents and obstacles
@@ -32,23 +38,25 @@ The format::
     [agents.guidance]             # optional: overrides [guidance] for this agent
     form = "paper"
 
+    [agents.vehicle]              # optional: overrides [vehicle] for this agent
+
     [[obstacles]]                 # optional
     id = "tower"                  # required
     position = [500.0, 550.0]     # required [m]
     velocity = [0.0, 0.0]         # optional, [m/s]
     protected_radius_m = 11.0     # required, > 0
 
-The ``[guidance]`` keys, their :class:`~wingfield.guidance.GuidanceParams` fields and
-unit conversions live in one table; their defaults are those of ``GuidanceParams``,
-shown in file units by :func:`guidance_defaults`:
+The ``[guidance]`` table holds the law and the heading-to-bank stage of the vehicle (bank
+limit, heading gain, the shaping of jitter suppression): together they are what the paper
+calls the guidance law. Their defaults, in file units:
 
 >>> import math
->>> from wingfield.guidance import GuidanceParams
+>>> from wingfield.models import HeadingAutopilot
 >>> defaults = guidance_defaults()
->>> defaults["max_bank_deg"] == round(math.degrees(GuidanceParams().max_bank), 10)
+>>> defaults["max_bank_deg"] == round(math.degrees(HeadingAutopilot().max_bank), 10)
 True
->>> defaults["form"] == GuidanceParams().form
-True
+>>> defaults["form"]
+'gradient'
 
 Integers are accepted where numbers are expected, booleans are not; ``inf`` and ``nan``
 are rejected. Unknown keys are errors at every level. Agents may not start or end inside
@@ -63,20 +71,40 @@ radii.
 from __future__ import annotations
 
 import copy
-import difflib
+import dataclasses
 import importlib.resources
-import math
 import os
 import re
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeGuard
+from typing import Any
 
-from wingfield.fields.cauchy import FORCE_FORMS
-from wingfield.guidance import ATTRACTIONS, CONTOURS, METHODS, GuidanceParams
-from wingfield.sim.scenario import DEFAULT_DT, AgentSpec, ObstacleSpec, Scenario
+from wingfield.guidance.protocol import GuidanceLaw
+from wingfield.guidance.registry import DEFAULT_METHOD, METHODS, build_law, law_entry
+from wingfield.io.schema import (
+    Key,
+    ScenarioError,
+    Where,
+    build,
+    check_keys,
+    keys_of,
+    read_table,
+    restate,
+    table_of,
+    to_file_units,
+)
+from wingfield.models.protocol import VehicleModel
+from wingfield.models.registry import DEFAULT_VEHICLE, VEHICLES, build_vehicle, vehicle_entry
+from wingfield.sim.scenario import (
+    DEFAULT_AGENT_RADIUS,
+    DEFAULT_AIRSPEED,
+    AgentSpec,
+    ObstacleSpec,
+    Scenario,
+    split_guidance,
+)
+from wingfield.validation import FieldError
 
 __all__ = [
     "DEFAULT_AGENT_RADIUS",
@@ -86,441 +114,197 @@ __all__ = [
     "builtin_scenario_names",
     "builtin_scenario_path_text",
     "guidance_defaults",
+    "guidance_keys",
     "list_builtin_scenarios",
     "load_scenario",
     "parse_scenario",
+    "parse_toml",
+    "read_guidance",
+    "read_text_file",
+    "vehicle_defaults",
+    "vehicle_keys",
 ]
-
-#: Airspeed of an agent whose file gives no ``airspeed_mps`` [m/s].
-DEFAULT_AIRSPEED = 15.0
-#: Protected radius of an agent whose file gives no ``protected_radius_m`` [m].
-DEFAULT_AGENT_RADIUS = 30.0
 
 _BUILTIN_PACKAGE = "wingfield.scenarios"
 _SUFFIX = ".toml"
 
 
-class ScenarioError(Exception):
-    """A scenario file, built-in scenario or override that cannot be used.
-
-    Parameters
-    ----------
-    source : str
-        The file path or built-in scenario name.
-    field : str
-        Dotted path of the offending field (``agents[1].airspeed_mps``,
-        ``guidance.form``, ``--set KEY``), or ``""`` for a problem with the whole file.
-    problem : str
-        What is wrong, in a few words.
-    value : object, optional
-        The bad value; ``None`` when there is none to show (e.g. a missing key).
-
-    Examples
-    --------
-    >>> str(ScenarioError("a.toml", "duration_s", "must be positive", -1.0))
-    'a.toml: duration_s: must be positive (got -1.0)'
-    >>> str(ScenarioError("a.toml", "", "file not found"))
-    'a.toml: file not found'
-    """
-
-    def __init__(self, source: str, field: str, problem: str, value: object = None) -> None:
-        super().__init__(source, field, problem, value)
-        self.source = source
-        self.field = field
-        self.problem = problem
-        self.value = value
-
-    def __str__(self) -> str:
-        parts = [part for part in (self.source, self.field) if part]
-        text = ": ".join([*parts, self.problem])
-        if self.value is not None:
-            text += f" (got {self.value!r})"
-        return text
+# --- the law and the vehicle ---------------------------------------------------------------
 
 
-# --- reading single values ---------------------------------------------------------------
+def guidance_keys(method: str = DEFAULT_METHOD, model: str = DEFAULT_VEHICLE) -> dict[str, Key]:
+    """The keys of a ``[guidance]`` table for ``method`` on ``model``: those of the law's
+    stages, then those of the vehicle's heading-to-bank stage (``method`` itself aside)."""
+    stages = [*law_entry(method).stages.values(), *vehicle_entry(model).stages.values()]
+    return keys_of(stages)
 
 
-@dataclass(frozen=True)
-class _Where:
-    """Where a value comes from: the source and the dotted path of its table."""
-
-    source: str
-    path: str
-
-    def at(self, key: str) -> str:
-        """The dotted path of ``key`` in this table."""
-        return f"{self.path}.{key}" if self.path else key
-
-    def error(self, key: str, problem: str, value: object = None) -> ScenarioError:
-        """A :class:`ScenarioError` for ``key`` of this table."""
-        return ScenarioError(self.source, self.at(key), problem, value)
-
-
-def _is_number(value: object) -> TypeGuard[int | float]:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _number(value: object, where: _Where, key: str) -> float:
-    if not _is_number(value):
-        raise where.error(key, "expected a number", value)
-    number = float(value)
-    if not math.isfinite(number):
-        raise where.error(key, "must be finite", value)
-    return number
-
-
-def _positive(value: object, where: _Where, key: str) -> float:
-    number = _number(value, where, key)
-    if number <= 0.0:
-        raise where.error(key, "must be positive", value)
-    return number
-
-
-def _degrees(value: object, where: _Where, key: str) -> float:
-    return math.radians(_number(value, where, key))
-
-
-def _boolean(value: object, where: _Where, key: str) -> bool:
-    if not isinstance(value, bool):
-        raise where.error(key, "expected true or false", value)
-    return value
-
-
-def _text(value: object, where: _Where, key: str) -> str:
-    if not isinstance(value, str):
-        raise where.error(key, "expected a string", value)
-    return value
-
-
-def _name(value: object, where: _Where, key: str) -> str:
-    text = _text(value, where, key)
-    if not text.strip():
-        raise where.error(key, "must not be empty", value)
-    return text
-
-
-def _choice(options: Sequence[str]) -> Callable[[object, _Where, str], str]:
-    def read(value: object, where: _Where, key: str) -> str:
-        text = _text(value, where, key)
-        if text not in options:
-            raise where.error(key, f"must be one of {', '.join(map(repr, options))}", value)
-        return text
-
-    return read
-
-
-def _vector(value: object, where: _Where, key: str) -> tuple[float, float]:
-    if not isinstance(value, list | tuple):
-        raise where.error(key, "expected a list of 2 numbers [x, y]", value)
-    if len(value) != 2:
-        raise where.error(key, f"expected 2 numbers [x, y], not {len(value)}", value)
-    components = []
-    for component in value:
-        if not _is_number(component):
-            raise where.error(key, "expected a list of 2 numbers [x, y]", value)
-        if not math.isfinite(component):
-            raise where.error(key, "must be finite", value)
-        components.append(float(component))
-    return (components[0], components[1])
-
-
-def _same(value: Any) -> object:
-    return value
-
-
-def _to_degrees(value: Any) -> object:
-    return round(math.degrees(value), 10)
-
-
-# --- the [guidance] table ------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _GuidanceKey:
-    """How one ``[guidance]`` key maps onto a :class:`GuidanceParams` field.
-
-    ``read`` checks the file's value and converts it to the field's units; ``to_file``
-    converts a field value back to file units (for :func:`guidance_defaults`).
-    """
-
-    field: str
-    read: Callable[[object, _Where, str], object]
-    to_file: Callable[[Any], object] = _same
-
-
-#: File key -> GuidanceParams field and conversion. A new key is one line here.
-_GUIDANCE_KEYS: Mapping[str, _GuidanceKey] = {
-    "method": _GuidanceKey("method", _choice(METHODS)),
-    "form": _GuidanceKey("form", _choice(FORCE_FORMS)),
-    "contours": _GuidanceKey("contours", _choice(CONTOURS)),
-    "attraction": _GuidanceKey("attraction", _choice(ATTRACTIONS)),
-    "k_att": _GuidanceKey("k_att", _number),
-    "max_attraction": _GuidanceKey("max_attraction", _number),
-    "k_rep0": _GuidanceKey("k_rep0", _number),
-    "gamma": _GuidanceKey("gamma", _number),
-    "max_bank_deg": _GuidanceKey("max_bank", _degrees, _to_degrees),
-    "heading_gain": _GuidanceKey("heading_gain", _number),
-    "head_on_tie_break": _GuidanceKey("head_on_tie_break", _boolean),
-    "tie_break_band": _GuidanceKey("tie_break_band", _number),
-    "khatib_gain": _GuidanceKey("khatib_gain", _number),
-    "khatib_influence": _GuidanceKey("khatib_influence", _number),
-    "course_at_infinity_deg": _GuidanceKey("course_at_infinity", _degrees, _to_degrees),
-    "k_path": _GuidanceKey("k_path", _number),
-    "reference_radius_m": _GuidanceKey("reference_radius", _number),
-    "jitter_suppression": _GuidanceKey("jitter_suppression", _boolean),
-    "reversal_taper_deg": _GuidanceKey("reversal_taper", _degrees, _to_degrees),
-    "reversal_hysteresis_deg": _GuidanceKey("reversal_hysteresis", _degrees, _to_degrees),
-    "course_dead_zone_deg": _GuidanceKey("course_dead_zone", _degrees, _to_degrees),
-    "force_confidence": _GuidanceKey("force_confidence", _number),
-    "direction_filter_time_s": _GuidanceKey("direction_filter_time", _number),
-    "steady_direction": _GuidanceKey("steady_direction", _number),
-    "bank_dead_zone_deg": _GuidanceKey("bank_dead_zone", _degrees, _to_degrees),
-    "command_filter_time_s": _GuidanceKey("command_filter_time", _number),
-    "near_boost": _GuidanceKey("near_boost", _number),
-    "near_reach": _GuidanceKey("near_reach", _number),
-}
-
-
-def guidance_defaults() -> dict[str, object]:
-    """The default of every ``[guidance]`` key, in file units.
-
-    Returns
-    -------
-    dict
-        File key (e.g. ``"max_bank_deg"``) -> the :class:`GuidanceParams` default
-        converted to the file's units, in the order of the format table.
-    """
-    params = GuidanceParams()
-    return {key: spec.to_file(getattr(params, spec.field)) for key, spec in _GUIDANCE_KEYS.items()}
-
-
-# --- tables ------------------------------------------------------------------------------
-
-
-def _table(value: object, where: _Where, key: str) -> Mapping[str, object]:
-    if not isinstance(value, Mapping):
-        raise where.error(key, "expected a table", value)
-    return value
-
-
-def _check_keys(
-    table: Mapping[str, object],
-    where: _Where,
-    known: Sequence[str],
-    required: Sequence[str] = (),
-) -> None:
-    for key, value in table.items():
-        if key not in known:
-            close = difflib.get_close_matches(str(key), known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise where.error(str(key), f"unknown key{hint}", value)
-    for key in required:
-        if key not in table:
-            raise where.error(key, "missing required key")
-
-
-def _strip_got(message: str) -> str:
-    return re.sub(r",? got .*$", "", message)
-
-
-def _in_file_units(problem: str, key: str, field_to_key: Mapping[str, str]) -> str:
-    """``problem`` in the units of the file's ``key``.
-
-    The constructors check angles in radians; for a key in degrees (``..._deg``) the
-    bounds (``pi/2``, ``0.61 rad``) are given in degrees and the angle fields it names by
-    their file keys, so that the message reads in the units of the value it quotes.
-    """
-    if not key.endswith("_deg"):
-        return problem
-    for field, file_key in field_to_key.items():
-        if file_key.endswith("_deg"):
-            problem = re.sub(rf"\b{field}\b", file_key, problem)
-    problem = re.sub(
-        r"([-+]?\d[\d.]*(?:e[-+]?\d+)?) rad\b",
-        lambda number: f"{math.degrees(float(number.group(1))):.10g} deg",
-        problem,
-    )
-    problem = re.sub(r"\bpi/2\b", "90", problem)
-    problem = re.sub(r"\bpi\b", "180", problem)
-    return re.sub(r"\brad\b", "deg", problem)
-
-
-def _rejected(
-    error: ValueError,
-    where: _Where,
-    table: Mapping[str, object],
-    field_to_key: Mapping[str, str],
-) -> ScenarioError:
-    """Turn a dataclass constructor's ``ValueError`` into a :class:`ScenarioError`.
-
-    The constructors name the offending field first (``"max_bank must ..."``); when that
-    field is known, the error points at its file key and value, otherwise at the table.
-    """
-    message = str(error)
-    words = message.split(maxsplit=1)
-    key = field_to_key.get(words[0]) if words else None
-    if key is not None and key in table:
-        return where.error(key, _in_file_units(_strip_got(message), key, field_to_key), table[key])
-    return ScenarioError(where.source, where.path, message)
-
-
-def _guidance_values(table: Mapping[str, object], where: _Where) -> dict[str, object]:
-    _check_keys(table, where, tuple(_GUIDANCE_KEYS))
+def vehicle_keys(model: str = DEFAULT_VEHICLE) -> dict[str, Key]:
+    """The keys of a ``[vehicle]`` table for ``model`` (``model`` itself aside)."""
+    entry = vehicle_entry(model)
     return {
-        _GUIDANCE_KEYS[key].field: _GUIDANCE_KEYS[key].read(value, where, key)
-        for key, value in table.items()
+        name: key
+        for name, key in keys_of([entry.model]).items()
+        if key.field in entry.own_field_names()
     }
 
 
-_GUIDANCE_FIELD_TO_KEY = {spec.field: key for key, spec in _GUIDANCE_KEYS.items()}
+def guidance_defaults(
+    method: str = DEFAULT_METHOD, model: str = DEFAULT_VEHICLE
+) -> dict[str, object]:
+    """The default of every ``[guidance]`` key, in file units, ``method`` first."""
+    law = build_law(method)
+    vehicle = build_vehicle(model)
+    keys = guidance_keys(method, model)
+    values = {item.field: _default_of(law, vehicle, item.field) for item in keys.values()}
+    return {"method": method, **to_file_units(keys, values)}
 
 
-def _guidance(
-    values: Mapping[str, object],
-    wheres: Sequence[tuple[_Where, Mapping[str, object]]],
-) -> GuidanceParams:
-    """Build ``GuidanceParams`` from ``values``, blaming the last table that set a field."""
+def vehicle_defaults(model: str = DEFAULT_VEHICLE) -> dict[str, object]:
+    """The default of every ``[vehicle]`` key, in file units, ``model`` first."""
+    vehicle = build_vehicle(model)
+    keys = vehicle_keys(model)
+    values = {item.field: getattr(vehicle, item.field) for item in keys.values()}
+    return {"model": model, **to_file_units(keys, values)}
+
+
+def _default_of(law: GuidanceLaw, vehicle: VehicleModel, field: str) -> Any:
+    for owner in (law, vehicle):
+        for stage in vars(owner).values():
+            if dataclasses.is_dataclass(stage) and hasattr(stage, field):
+                return getattr(stage, field)
+    raise KeyError(field)  # pragma: no cover - every key belongs to a stage
+
+
+def _elsewhere(method: str, model: str) -> dict[str, str]:
+    """Keys of other laws and models, and where they belong (for the unknown-key hint)."""
+    here = set(guidance_keys(method, model)) | set(vehicle_keys(model))
+    hints: dict[str, str] = {}
+    for other in METHODS:
+        for key in guidance_keys(other, model):
+            if key not in here:
+                hints.setdefault(key, f"a key of method {other!r}, not of {method!r}")
+    for other in VEHICLES:
+        for key in vehicle_keys(other):
+            if key not in here:
+                hints.setdefault(key, f"a key of vehicle model {other!r}")
+    for key in vehicle_keys(model):
+        hints[key] = "a key of the [vehicle] table"
+    return hints
+
+
+def _choice(
+    table: Mapping[str, object], where: Where, key: str, options: Sequence[str], default: str
+) -> str:
+    value = table.get(key, default)
+    if not isinstance(value, str) or value not in options:
+        raise where.error(key, f"must be one of {', '.join(map(repr, options))}", value)
+    return value
+
+
+def read_guidance(
+    tables: Sequence[tuple[Where, Mapping[str, object]]],
+    vehicle_tables: Sequence[tuple[Where, Mapping[str, object]]],
+) -> tuple[GuidanceLaw, VehicleModel]:
+    """The law and the vehicle model of ``[guidance]`` and ``[vehicle]`` tables.
+
+    Parameters
+    ----------
+    tables, vehicle_tables : sequence of (Where, table)
+        The ``[guidance]`` (``[vehicle]``) tables that apply, outermost first: a later
+        table's keys override an earlier one's (an agent's own over the scenario's).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the table's key and the bad value.
+    """
+    model = DEFAULT_VEHICLE
+    for where, table in vehicle_tables:
+        model = _choice(table, where, "model", tuple(VEHICLES), model)
+    method = DEFAULT_METHOD
+    for where, table in tables:
+        method = _choice(table, where, "method", METHODS, method)
+    keys = guidance_keys(method, model)
+    own_keys = vehicle_keys(model)
+    hints = _elsewhere(method, model)
+    values: dict[str, Any] = {}
+    for where, table in tables:
+        check_keys(table, where, ("method", *keys), elsewhere=hints)
+        values.update(read_table(table, where, keys))
+    vehicle_hints = hints | {key: "a key of the [guidance] table" for key in keys}
+    vehicle_values: dict[str, Any] = {}
+    for where, table in vehicle_tables:
+        check_keys(table, where, ("model", *own_keys), elsewhere=vehicle_hints)
+        vehicle_values.update(read_table(table, where, own_keys))
+    law_part, stage_part = split_guidance(method, model, values)
     try:
-        return GuidanceParams(**values)  # type: ignore[arg-type]
-    except ValueError as error:
-        words = str(error).split(maxsplit=1)
-        key = _GUIDANCE_FIELD_TO_KEY.get(words[0]) if words else None
-        blamed = [pair for pair in wheres if key is not None and key in pair[1]] or wheres
-        where, table = blamed[-1]
-        raise _rejected(error, where, table, _GUIDANCE_FIELD_TO_KEY) from None
+        law = build_law(method, law_part)
+    except FieldError as error:
+        raise restate(error, keys, tables) from None
+    try:
+        vehicle = build_vehicle(model, {**vehicle_values, **stage_part})
+    except FieldError as error:
+        raise restate(error, {**keys, **own_keys}, [*vehicle_tables, *tables]) from None
+    return law, vehicle
 
 
-_TOP_KEYS = ("name", "description", "duration_s", "dt_s", "guidance", "agents", "obstacles")
-_AGENT_KEYS = (
-    "id",
-    "start",
-    "goal",
-    "airspeed_mps",
-    "protected_radius_m",
-    "heading_deg",
-    "goal_radius_m",
+# --- tables ----------------------------------------------------------------------------------
+
+_SCENARIO_KEYS = keys_of([Scenario])
+_TOP_KEYS = (
+    "name",
+    "description",
+    "duration_s",
+    "dt_s",
     "guidance",
+    "vehicle",
+    "agents",
+    "obstacles",
 )
-_AGENT_FIELD_TO_KEY = {
-    "id": "id",
-    "start": "start",
-    "goal": "goal",
-    "airspeed": "airspeed_mps",
-    "protected_radius": "protected_radius_m",
-    "course": "heading_deg",
-    "goal_radius": "goal_radius_m",
-}
-_OBSTACLE_KEYS = ("id", "position", "velocity", "protected_radius_m")
-_OBSTACLE_FIELD_TO_KEY = {
-    "id": "id",
-    "position": "position",
-    "velocity": "velocity",
-    "protected_radius": "protected_radius_m",
-}
-_SCENARIO_FIELD_TO_KEY = {"duration": "duration_s", "dt": "dt_s", "name": "name"}
+_AGENT_KEYS = {name: key for name, key in keys_of([AgentSpec]).items()}
+_OBSTACLE_KEYS = keys_of([ObstacleSpec])
 
 
-def _tables(data: Mapping[str, object], where: _Where, key: str) -> list[Mapping[str, object]]:
+def _tables(data: Mapping[str, object], where: Where, key: str) -> list[Mapping[str, object]]:
     value = data.get(key, [])
     if not isinstance(value, list | tuple):
         raise where.error(key, "expected an array of tables ([[" + key + "]])", value)
-    item_where = _Where(where.source, "")
-    return [_table(item, item_where, f"{key}[{index}]") for index, item in enumerate(value)]
+    item_where = Where(where.source, "")
+    return [table_of(item, item_where, f"{key}[{index}]") for index, item in enumerate(value)]
 
 
 def _agent(
     table: Mapping[str, object],
-    where: _Where,
-    guidance_values: Mapping[str, object],
-    scenario_guidance: tuple[_Where, Mapping[str, object]],
+    where: Where,
+    scenario_tables: tuple[tuple[Where, Mapping[str, object]], tuple[Where, Mapping[str, object]]],
 ) -> AgentSpec:
-    _check_keys(table, where, _AGENT_KEYS, required=("id", "start", "goal"))
-    own = _table(table.get("guidance", {}), where, "guidance")
-    own_where = _Where(where.source, where.at("guidance"))
-    merged = {**guidance_values, **_guidance_values(own, own_where)}
-    params = _guidance(merged, [scenario_guidance, (own_where, own)])
-    heading = table.get("heading_deg")
-    goal_radius = table.get("goal_radius_m")
-    try:
-        return AgentSpec(
-            id=_name(table["id"], where, "id"),
-            start=_vector(table["start"], where, "start"),
-            goal=_vector(table["goal"], where, "goal"),
-            airspeed=_positive(table.get("airspeed_mps", DEFAULT_AIRSPEED), where, "airspeed_mps"),
-            protected_radius=_positive(
-                table.get("protected_radius_m", DEFAULT_AGENT_RADIUS), where, "protected_radius_m"
-            ),
-            course=None if heading is None else _degrees(heading, where, "heading_deg"),
-            goal_radius=(
-                None if goal_radius is None else _positive(goal_radius, where, "goal_radius_m")
-            ),
-            guidance=params,
-        )
-    except ValueError as error:
-        raise _rejected(error, where, table, _AGENT_FIELD_TO_KEY) from None
+    check_keys(
+        table, where, (*_AGENT_KEYS, "guidance", "vehicle"), required=("id", "start", "goal")
+    )
+    guidance, vehicle = scenario_tables
+    own = table_of(table.get("guidance", {}), where, "guidance")
+    own_vehicle = table_of(table.get("vehicle", {}), where, "vehicle")
+    law, model = read_guidance(
+        [guidance, (where.inside("guidance"), own)],
+        [vehicle, (where.inside("vehicle"), own_vehicle)],
+    )
+    values = read_table(table, where, _AGENT_KEYS)
+    values.setdefault("airspeed", DEFAULT_AIRSPEED)
+    values.setdefault("protected_radius", DEFAULT_AGENT_RADIUS)
+    agent: AgentSpec = build(
+        AgentSpec, {**values, "guidance": law, "vehicle": model}, _AGENT_KEYS, [(where, table)]
+    )
+    return agent
 
 
-def _obstacle(table: Mapping[str, object], where: _Where) -> ObstacleSpec:
-    _check_keys(table, where, _OBSTACLE_KEYS, required=("id", "position", "protected_radius_m"))
-    try:
-        return ObstacleSpec(
-            id=_name(table["id"], where, "id"),
-            position=_vector(table["position"], where, "position"),
-            velocity=_vector(table.get("velocity", [0.0, 0.0]), where, "velocity"),
-            protected_radius=_positive(table["protected_radius_m"], where, "protected_radius_m"),
-        )
-    except ValueError as error:
-        raise _rejected(error, where, table, _OBSTACLE_FIELD_TO_KEY) from None
-
-
-def _check_unique_ids(
-    agents: Sequence[AgentSpec], obstacles: Sequence[ObstacleSpec], source: str
-) -> None:
-    seen: dict[str, str] = {}
-    paths = [f"agents[{i}]" for i in range(len(agents))]
-    paths += [f"obstacles[{i}]" for i in range(len(obstacles))]
-    ids = [agent.id for agent in agents] + [obstacle.id for obstacle in obstacles]
-    for path, body_id in zip(paths, ids, strict=True):
-        if body_id in seen:
-            raise ScenarioError(
-                source, f"{path}.id", f"duplicate id, already used by {seen[body_id]}", body_id
-            )
-        seen[body_id] = path
-
-
-def _check_geometry(
-    agents: Sequence[AgentSpec], obstacles: Sequence[ObstacleSpec], source: str
-) -> None:
-    static = [
-        (index, obstacle)
-        for index, obstacle in enumerate(obstacles)
-        if obstacle.velocity == (0.0, 0.0)
-    ]
-    for agent_index, agent in enumerate(agents):
-        for key, point in (("start", agent.start), ("goal", agent.goal)):
-            for _, obstacle in static:
-                distance = math.dist(point, obstacle.position)
-                if distance < obstacle.protected_radius:
-                    raise ScenarioError(
-                        source,
-                        f"agents[{agent_index}].{key}",
-                        f"inside static obstacle {obstacle.id!r}: {distance:.3g} m from its "
-                        f"centre, protected radius {obstacle.protected_radius:.3g} m",
-                        list(point),
-                    )
-    for second_index, second in enumerate(agents):
-        for first in agents[:second_index]:
-            distance = math.dist(first.start, second.start)
-            needed = max(first.protected_radius, second.protected_radius)
-            if distance < needed:
-                raise ScenarioError(
-                    source,
-                    f"agents[{second_index}].start",
-                    f"agents {first.id!r} and {second.id!r} start {distance:.3g} m apart, "
-                    f"closer than the larger protected radius {needed:.3g} m",
-                    list(second.start),
-                )
+def _obstacle(table: Mapping[str, object], where: Where) -> ObstacleSpec:
+    check_keys(
+        table, where, tuple(_OBSTACLE_KEYS), required=("id", "position", "protected_radius_m")
+    )
+    values = read_table(table, where, _OBSTACLE_KEYS)
+    obstacle: ObstacleSpec = build(ObstacleSpec, values, _OBSTACLE_KEYS, [(where, table)])
+    return obstacle
 
 
 def parse_scenario(data: Mapping[str, object], source: str) -> Scenario:
@@ -556,59 +340,38 @@ def parse_scenario(data: Mapping[str, object], source: str) -> Scenario:
     >>> parse_scenario({"name": "demo", "duration_s": 0, "agents": []}, "demo.toml")
     Traceback (most recent call last):
     ...
-    wingfield.io.scenario_file.ScenarioError: demo.toml: duration_s: must be positive (got 0)
+    wingfield.io.schema.ScenarioError: demo.toml: agents: at least one [[agents]] table is required
     """
-    top = _Where(source, "")
+    top = Where(source, "")
     if not isinstance(data, Mapping):
         raise ScenarioError(source, "", "expected a table of scenario keys", data)
-    _check_keys(data, top, _TOP_KEYS, required=("name", "duration_s"))
-    name = _name(data["name"], top, "name")
-    description = _text(data.get("description", ""), top, "description")
-    duration = _positive(data["duration_s"], top, "duration_s")
-    dt = _positive(data.get("dt_s", DEFAULT_DT), top, "dt_s")
-    if dt > duration:
-        raise top.error("dt_s", f"must not exceed duration_s ({duration:g})", data.get("dt_s"))
-
-    guidance_table = _table(data.get("guidance", {}), top, "guidance")
-    guidance_where = _Where(source, "guidance")
-    guidance_values = _guidance_values(guidance_table, guidance_where)
-    _guidance(guidance_values, [(guidance_where, guidance_table)])
-
+    check_keys(data, top, _TOP_KEYS, required=("name", "duration_s"))
+    values = read_table(
+        {key: data[key] for key in data if key in _SCENARIO_KEYS}, top, _SCENARIO_KEYS
+    )
+    guidance = (top.inside("guidance"), table_of(data.get("guidance", {}), top, "guidance"))
+    vehicle = (top.inside("vehicle"), table_of(data.get("vehicle", {}), top, "vehicle"))
+    read_guidance([guidance], [vehicle])
     agent_tables = _tables(data, top, "agents")
     if not agent_tables:
         raise top.error("agents", "at least one [[agents]] table is required")
     agents = tuple(
-        _agent(
-            table,
-            _Where(source, f"agents[{index}]"),
-            guidance_values,
-            (guidance_where, guidance_table),
-        )
+        _agent(table, Where(source, f"agents[{index}]"), (guidance, vehicle))
         for index, table in enumerate(agent_tables)
     )
     obstacles = tuple(
-        _obstacle(table, _Where(source, f"obstacles[{index}]"))
+        _obstacle(table, Where(source, f"obstacles[{index}]"))
         for index, table in enumerate(_tables(data, top, "obstacles"))
     )
-    _check_unique_ids(agents, obstacles, source)
-    _check_geometry(agents, obstacles, source)
-    try:
-        return Scenario(
-            name=name,
-            description=description,
-            duration=duration,
-            dt=dt,
-            agents=agents,
-            obstacles=obstacles,
-        )
-    except ValueError as error:
-        raise _rejected(error, top, data, _SCENARIO_FIELD_TO_KEY) from None
+    values.update(agents=agents, obstacles=obstacles)
+    scenario: Scenario = build(Scenario, values, _SCENARIO_KEYS, [(top, data)])
+    return scenario
 
 
 # --- overrides ---------------------------------------------------------------------------
 
 _INDEX = re.compile(r"-?[0-9]+")
-_CREATABLE_TABLES = ("guidance",)
+_CREATABLE_TABLES = ("guidance", "vehicle")
 
 
 def _override_value(text: str) -> object:
@@ -657,6 +420,8 @@ def _apply_one(data: dict[str, Any], override: str, source: str) -> None:
         if isinstance(container, dict):
             if last:
                 container[segment] = _override_value(text)
+                if segment == "method" and walked[-1:] == ["guidance"]:
+                    _keep_keys_of_method(container, data)
                 return
             if segment not in container:
                 if segment not in _CREATABLE_TABLES:
@@ -674,6 +439,27 @@ def _apply_one(data: dict[str, Any], override: str, source: str) -> None:
         walked.append(segment)
 
 
+def _keep_keys_of_method(table: dict[str, Any], data: Mapping[str, Any]) -> None:
+    """After ``--set guidance.method=...``: drop the table's keys of the law it replaces.
+
+    Like ``--method``, switching the law keeps every key the new law also has; keys of no
+    law stay, so that the parser still names a misspelt key.
+    """
+    method = table["method"]
+    if not isinstance(method, str) or method not in METHODS:
+        return  # the parser names the bad method
+    vehicle = data.get("vehicle")
+    model = (
+        vehicle.get("model", DEFAULT_VEHICLE) if isinstance(vehicle, Mapping) else DEFAULT_VEHICLE
+    )
+    if not isinstance(model, str) or model not in VEHICLES:
+        return
+    kept = set(guidance_keys(method, model))
+    of_other_laws = {key for other in METHODS for key in guidance_keys(other, model)} - kept
+    for key in of_other_laws & set(table):
+        del table[key]
+
+
 def apply_overrides(
     data: Mapping[str, Any], overrides: Sequence[str], source: str
 ) -> dict[str, Any]:
@@ -688,9 +474,10 @@ def apply_overrides(
         follows a list is an index (``agents.0.airspeed_mps``) when it is an integer,
         otherwise the ``id`` of an element (``agents.uav1.airspeed_mps``). A missing key
         inside an existing table is added (the parser then decides whether it is known);
-        missing ``guidance`` tables are created. ``VALUE`` is read as a TOML value
+        missing ``guidance`` and ``vehicle`` tables are created. ``VALUE`` is read as a TOML value
         (``20``, ``true``, ``[1, 2]``, ``"text"``), or taken as a bare string when it is
-        not one (``paper``).
+        not one (``paper``). Setting ``guidance.method`` switches the law as ``--method``
+        does: the table's keys of the former law that the new one lacks are dropped.
     source : str
         The file path or built-in name, used in error messages.
 
@@ -764,7 +551,8 @@ def builtin_scenario_path_text(name: str) -> str:
     return resource.read_text(encoding="utf-8")
 
 
-def _parse_toml(text: str, source: str) -> dict[str, Any]:
+def parse_toml(text: str, source: str) -> dict[str, Any]:
+    """The tables of a TOML text, or a :class:`ScenarioError` naming ``source``."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -782,7 +570,7 @@ def list_builtin_scenarios() -> list[dict[str, str]]:
     """
     listing = []
     for name in builtin_scenario_names():
-        data = _parse_toml(builtin_scenario_path_text(name), name)
+        data = parse_toml(builtin_scenario_path_text(name), name)
         description = data.get("description", "")
         listing.append(
             {"name": name, "description": description if isinstance(description, str) else ""}
@@ -790,7 +578,9 @@ def list_builtin_scenarios() -> list[dict[str, str]]:
     return listing
 
 
-def _read_file(path: Path, source: str) -> str:
+def read_text_file(path: Path, source: str) -> str:
+    """The UTF-8 text of a scenario or campaign file, or a :class:`ScenarioError` saying why
+    it cannot be read (naming ``source``)."""
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
@@ -839,6 +629,6 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Sequence[str]
         text = builtin_scenario_path_text(name_or_path)
     else:
         source = os.fspath(name_or_path)
-        text = _read_file(Path(source), source)
-    data = _parse_toml(text, source)
+        text = read_text_file(Path(source), source)
+    data = parse_toml(text, source)
     return parse_scenario(apply_overrides(data, overrides, source), source)

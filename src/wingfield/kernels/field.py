@@ -12,21 +12,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 from numpy.typing import ArrayLike
 
-from wingfield.fields._vectors import FloatArray, as_vectors
 from wingfield.fields.cauchy import DEFAULT_GAMMA, DEFAULT_K_REP0
-from wingfield.kernels._pair import cauchy_pair, finite_or_zero, tie_break_position, unit_pair
+from wingfield.geometry import FloatArray, as_vectors
+from wingfield.kernels.arithmetic import finite_or_zero, kernel
+from wingfield.kernels.pair import cauchy_pair, tie_break_position, unit_pair
 
 __all__ = ["all_pairs_force", "cauchy_force_kernel", "compute_bound_probe"]
 
-#: The only fast-math freedom taken: sums over bodies may be reordered (so that they
-#: vectorise) and multiply-adds fused. No assumption about NaN, infinity or signed zeros.
-_REASSOCIATE = {"reassoc", "contract"}
 
-
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _elementwise(
     rel_pos: FloatArray,
     rel_vel: FloatArray,
@@ -104,7 +101,7 @@ def cauchy_force_kernel(
     return force.reshape((*shape, 2))
 
 
-@njit(cache=True, parallel=True, fastmath=_REASSOCIATE)
+@kernel(parallel=True)
 def _all_pairs(
     x: FloatArray,
     y: FloatArray,
@@ -196,7 +193,7 @@ def all_pairs_force(
 
     ``force[..., i, :] = sum_{j != i} cauchy_force(p_i - p_j, v_i - v_j, b_j)``; with
     ``tie_break_band`` and ``reference_radius`` as in
-    :class:`wingfield.guidance.GuidanceParams` it is the guidance's repulsion.
+    :class:`wingfield.guidance.CauchyRepulsion` it is the Cauchy law's repulsion.
 
     Parameters
     ----------
@@ -254,7 +251,7 @@ def all_pairs_force(
     return force[0] if single else force
 
 
-@njit(cache=True, parallel=True, fastmath=_REASSOCIATE)
+@kernel(parallel=True)
 def _probe(rows: int, columns: int, b: float, k_rep0: float, gamma: float) -> float:
     total = 0.0
     inverse_b = 1.0 / b

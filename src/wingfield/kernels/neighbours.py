@@ -10,12 +10,14 @@ them (memory stays ``O(N)`` whatever the spread).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 from numpy.typing import ArrayLike, NDArray
 
-from wingfield.fields._vectors import FloatArray, as_vectors
+from wingfield.geometry import FloatArray, as_vectors
+from wingfield.kernels.arithmetic import kernel
 
 __all__ = [
     "CellGrid",
@@ -26,15 +28,29 @@ __all__ = [
 ]
 
 IntArray = NDArray[np.int64]
-#: ``(cell_start, order, origin_x, origin_y, cell_size, columns, rows)``.
-CellGrid = tuple[IntArray, IntArray, float, float, float, int, int]
+
+
+class CellGrid(NamedTuple):
+    """Points sorted into square cells: the points of cell ``c`` are
+    ``order[cell_start[c]:cell_start[c + 1]]``; the grid's lower-left corner
+    ``(origin_x, origin_y)`` [m], its cell side ``cell_size`` [m], ``columns`` and ``rows``."""
+
+    cell_start: IntArray
+    order: IntArray
+    origin_x: float
+    origin_y: float
+    cell_size: float
+    columns: int
+    rows: int
+
+
 #: ``(order, ranges, row_start)``.
 NeighbourRanges = tuple[IntArray, IntArray, IntArray]
 #: Grid rows searched per point by :func:`build_neighbour_ranges`.
 RANGE_ROWS = 3
 
 
-@njit(cache=True)
+@kernel()
 def build_cell_grid(
     x: FloatArray, y: FloatArray, include: NDArray[np.bool_], cell_size: float
 ) -> CellGrid:
@@ -100,14 +116,14 @@ def build_cell_grid(
             cell = cell_of[index]
             order[fill[cell]] = index
             fill[cell] += 1
-    return cell_start, order, low_x, low_y, size, columns, rows
+    return CellGrid(cell_start, order, low_x, low_y, size, columns, rows)
 
 
 #: Cells with at most this many points are sorted by insertion (no allocation).
 _INSERTION_SORT_UP_TO = 64
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _first_slot(
     sorted_values: FloatArray, low: int, high: int, value: float, after_equal: bool
 ) -> int:
@@ -130,7 +146,7 @@ def _first_slot(
     return base + 1 if below else base
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def build_neighbour_ranges(
     x: FloatArray, y: FloatArray, include: NDArray[np.bool_], radius: float
 ) -> NeighbourRanges:
@@ -217,7 +233,7 @@ def build_neighbour_ranges(
     return order, ranges, row_start
 
 
-@njit(cache=True)
+@kernel()
 def _pairs(x: FloatArray, y: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
     count = x.shape[0]
     include = np.ones(count, dtype=np.bool_)

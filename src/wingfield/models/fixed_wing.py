@@ -10,13 +10,16 @@ without wind and at constant altitude and airspeed:
     psi' = (g / V) tan(phi)
     phi'' = P (phi_c - phi) - D phi'        [P, D] = [3402.97, 116.67]
 
-The roll loop is a critically damped second-order system with a natural frequency of
-about 58 rad/s (a time constant of 17 ms), far stiffer than any useful guidance step.
-It is integrated exactly for the bank command held over a sub-step (its 2x2 transition
-matrix), and the course and position follow with the trapezoidal rule for the turn rate
-and the exact chord of a constant-rate turn. Each step of ``dt`` is split into sub-steps
-of at most ``max_substep``, so that results do not depend on ``dt`` beyond the rate at
-which commands are held (tested: halving ``dt`` moves trajectories by centimetres).
+The bank command ``phi_c`` comes from the model's heading-to-bank autopilot
+(:class:`~wingfield.models.autopilot.HeadingAutopilot`), held over each step. The roll
+loop is a critically damped second-order system with a natural frequency of about
+58 rad/s (a time constant of 17 ms), far stiffer than any useful guidance step. It is
+integrated exactly for the command held over a sub-step (its 2x2 transition matrix),
+and the course and position follow with the trapezoidal rule for the turn rate and the
+exact chord of a constant-rate turn (:func:`turn_substep`, which the other fixed-wing
+models share). Each step of ``dt`` is split into sub-steps of at most ``max_substep``,
+so that results do not depend on ``dt`` beyond the rate at which commands are held
+(tested: halving ``dt`` moves trajectories by centimetres).
 
 Positive bank turns counter-clockwise (``psi`` grows), as ``psi' = (g/V) tan(phi)`` says.
 """
@@ -24,84 +27,31 @@ Positive bank turns counter-clockwise (``psi`` grows), as ``psi' = (g/V) tan(phi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import expm
 
-from wingfield._validation import require_positive
-from wingfield.angles import wrap_angle
-from wingfield.fields._vectors import FloatArray, as_vectors, stack
+from wingfield.geometry import GRAVITY, FloatArray, as_vectors, wrap_angle
+from wingfield.guidance.protocol import GuidanceCommand
+from wingfield.models.autopilot import HeadingAutopilot
+from wingfield.models.protocol import FixedWingState
+from wingfield.validation import check_fields, quantity
 
 __all__ = [
-    "FixedWingParams",
-    "FixedWingState",
-    "coordinated_turn_step",
-    "initial_state",
-    "minimum_turn_radius",
-    "roll_transition_matrix",
+    "BankToTurnModel",
+    "CoordinatedTurn",
+    "check_gravity",
+    "level_flight",
+    "roll_transition",
+    "substeps",
+    "turn_substep",
 ]
 
 
-@dataclass(frozen=True, kw_only=True)
-class FixedWingParams:
-    """Parameters of the coordinated-turn model.
-
-    Parameters
-    ----------
-    roll_stiffness : float
-        ``P`` of the roll loop [1/s^2] (MATLAB's 3402.97).
-    roll_damping : float
-        ``D`` of the roll loop [1/s] (MATLAB's 116.67).
-    gravity : float
-        [m/s^2]
-    max_substep : float
-        Longest integration sub-step [s].
-    """
-
-    roll_stiffness: float = 3402.97
-    roll_damping: float = 116.67
-    gravity: float = 9.80665
-    max_substep: float = 0.005
-
-    def __post_init__(self) -> None:
-        for name in ("roll_stiffness", "roll_damping", "gravity", "max_substep"):
-            require_positive(name, getattr(self, name))
-
-
-@dataclass(frozen=True)
-class FixedWingState:
-    """State of N fixed-wing UAVs (any leading batch axes).
-
-    Attributes
-    ----------
-    position : ndarray, shape (..., 2)
-        ENU position [m].
-    course : ndarray, shape (...)
-        Course from east, counter-clockwise, in [-pi, pi) [rad].
-    bank : ndarray, shape (...)
-        Bank angle [rad], positive for a counter-clockwise turn.
-    roll_rate : ndarray, shape (...)
-        [rad/s]
-    airspeed : ndarray, shape (...)
-        [m/s], positive and constant.
-    """
-
-    position: FloatArray
-    course: FloatArray
-    bank: FloatArray
-    roll_rate: FloatArray
-    airspeed: FloatArray
-
-    @property
-    def velocity(self) -> FloatArray:
-        """Velocity ``(..., 2)`` [m/s]."""
-        return self.airspeed[..., None] * stack(np.cos(self.course), np.sin(self.course))
-
-
-def initial_state(position: ArrayLike, course: ArrayLike, airspeed: ArrayLike) -> FixedWingState:
+def level_flight(position: ArrayLike, course: ArrayLike, airspeed: ArrayLike) -> FixedWingState:
     """Wings-level state at the given positions, courses and airspeeds.
 
     Parameters
@@ -117,22 +67,59 @@ def initial_state(position: ArrayLike, course: ArrayLike, airspeed: ArrayLike) -
     heading = wrap_angle(course)
     speed = np.broadcast_to(np.asarray(airspeed, dtype=np.float64), heading.shape).copy()
     zeros = np.zeros_like(heading)
-    return FixedWingState(pos, heading, zeros, zeros.copy(), speed)
+    return FixedWingState(pos, heading, zeros, zeros.copy(), speed, np.full(heading.shape, np.nan))
 
 
-def minimum_turn_radius(
-    airspeed: ArrayLike, max_bank: float, gravity: float = 9.80665
+def substeps(dt: float, max_substep: float) -> tuple[int, float]:
+    """How a step of ``dt`` [s] is split: the number of sub-steps, and their length [s]."""
+    count = max(1, math.ceil(dt / max_substep - 1e-9))
+    return count, dt / count
+
+
+def turn_substep(
+    position: FloatArray,
+    course: FloatArray,
+    airspeed: FloatArray,
+    tan_bank: tuple[FloatArray, FloatArray],
+    turn_rate_scale: FloatArray,
+    substep: float,
 ) -> FloatArray:
-    """Radius of the tightest coordinated turn, ``V^2 / (g tan(max_bank))`` [m].
+    """Advance positions (in place) and courses over one sub-step of a coordinated turn.
 
-    Examples
-    --------
-    >>> round(float(minimum_turn_radius(15.0, math.radians(35.0))), 2)
-    32.77
+    The turn rate ``(g / V) tan(phi)`` is integrated with the trapezoidal rule between the
+    bank at the sub-step's start and end (``tan_bank``), and the position moves along the
+    exact chord of a constant-rate turn of that angle.
+
+    Parameters
+    ----------
+    position : ndarray, shape (..., 2)
+        [m], updated in place.
+    course : ndarray, shape (...)
+        [rad] at the start of the sub-step (not wrapped).
+    airspeed : ndarray, shape (...)
+        [m/s]
+    tan_bank : (ndarray, ndarray)
+        ``tan(phi)`` at the start and at the end of the sub-step.
+    turn_rate_scale : ndarray, shape (...)
+        ``g / V`` [1/s].
+    substep : float
+        [s]
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The course at the end of the sub-step [rad] (not wrapped).
     """
-    result: FloatArray = np.asarray(airspeed, dtype=np.float64) ** 2 / (
-        gravity * math.tan(max_bank)
-    )
+    turn = 0.5 * (tan_bank[0] + tan_bank[1]) * turn_rate_scale * substep
+    half_turn = 0.5 * turn
+    # sin(h) / h as numpy's sinc computes it, without its checks
+    turns = half_turn / np.pi
+    angle = np.pi * np.where(turns == 0.0, 1.0e-20, turns)
+    chord = airspeed * substep * (np.sin(angle) / angle)
+    direction = course + half_turn
+    position[..., 0] += chord * np.cos(direction)
+    position[..., 1] += chord * np.sin(direction)
+    result: FloatArray = course + turn
     return result
 
 
@@ -145,7 +132,7 @@ def _transition(
     return (float(matrix[0, 0]), float(matrix[0, 1]), float(matrix[1, 0]), float(matrix[1, 1]))
 
 
-def roll_transition_matrix(params: FixedWingParams, substep: float) -> FloatArray:
+def roll_transition(stiffness: float, damping: float, substep: float) -> FloatArray:
     """Exact transition matrix of the roll loop over ``substep`` for a held command.
 
     It maps ``(phi - phi_c, phi')`` at the start of the sub-step to their values at its end.
@@ -154,51 +141,128 @@ def roll_transition_matrix(params: FixedWingParams, substep: float) -> FloatArra
     -------
     ndarray, shape (2, 2)
     """
-    return np.array(_transition(params.roll_stiffness, params.roll_damping, substep)).reshape(2, 2)
+    return np.array(_transition(stiffness, damping, substep)).reshape(2, 2)
 
 
-def coordinated_turn_step(
-    state: FixedWingState, bank_command: ArrayLike, params: FixedWingParams, dt: float
-) -> FixedWingState:
-    """Advance the UAVs by ``dt`` with the bank command held (zero-order hold).
+class BankToTurnModel:
+    """What every fixed-wing model of the package shares: a heading-to-bank autopilot
+    (attribute ``autopilot``) whose bank command it holds over each step, gravity
+    (attribute ``gravity``), and wings-level trimmed flight at the start.
+
+    A model built on it defines its ``name`` and ``integrate(state, bank_command, dt)``:
+    how the UAV moves over ``dt`` with a bank command held.
+    """
+
+    autopilot: HeadingAutopilot
+    gravity: float
+
+    @property
+    def max_bank(self) -> float:
+        """The autopilot's bank limit [rad]."""
+        return self.autopilot.max_bank
+
+    def turn_radius(self, airspeed: ArrayLike) -> FloatArray:
+        """``V^2 / (g tan(max_bank))`` [m]."""
+        return self.autopilot.turn_radius(airspeed, self.gravity)
+
+    def initial_state(
+        self, position: ArrayLike, course: ArrayLike, airspeed: ArrayLike
+    ) -> FixedWingState:
+        """Wings level (:func:`level_flight`)."""
+        return level_flight(position, course, airspeed)
+
+    def step(self, state: FixedWingState, command: GuidanceCommand, dt: float) -> FixedWingState:
+        """The autopilot's bank command for ``command``, then ``integrate`` over ``dt``."""
+        bank_command = self.autopilot.command(
+            command.course,
+            command.authority,
+            state.course,
+            state.airspeed,
+            state.bank_command,
+            dt,
+            self.gravity,
+        )
+        return self.integrate(state, bank_command, dt)
+
+    def integrate(
+        self, state: FixedWingState, bank_command: ArrayLike, dt: float
+    ) -> FixedWingState:
+        """The state ``dt`` [s] later with ``bank_command`` [rad] held."""
+        raise NotImplementedError  # pragma: no cover - each model defines it
+
+
+def check_gravity(gravity: float) -> None:
+    """``ValueError`` unless ``gravity`` [m/s^2] is positive and finite."""
+    if not (math.isfinite(gravity) and gravity > 0.0):
+        raise ValueError(f"gravity must be positive and finite, got {gravity!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CoordinatedTurn(BankToTurnModel):
+    """The coordinated-turn model with MATLAB's second-order roll loop.
 
     Parameters
     ----------
-    state : FixedWingState
-    bank_command : array_like, shape (...)
-        [rad]
-    params : FixedWingParams
-    dt : float
-        [s], positive.
-
-    Returns
-    -------
-    FixedWingState
-        A new state; the input is not modified.
+    roll_stiffness : float
+        ``P`` of the roll loop [1/s^2] (MATLAB's 3402.97).
+    roll_damping : float
+        ``D`` of the roll loop [1/s] (MATLAB's 116.67).
+    max_substep : float
+        Longest integration sub-step [s].
+    autopilot : HeadingAutopilot
+        The heading-to-bank stage.
+    gravity : float
+        [m/s^2]
     """
-    require_positive("dt", dt)
-    substeps = max(1, math.ceil(dt / params.max_substep - 1e-9))
-    substep = dt / substeps
-    m00, m01, m10, m11 = _transition(params.roll_stiffness, params.roll_damping, substep)
-    command = np.asarray(bank_command, dtype=np.float64)
-    turn_rate_scale = params.gravity / state.airspeed
-    position = state.position.copy()
-    course = state.course
-    bank = state.bank
-    roll_rate = state.roll_rate
-    tan_bank = np.tan(bank)
-    for _ in range(substeps):
-        error = bank - command
-        new_error = m00 * error + m01 * roll_rate
-        roll_rate = m10 * error + m11 * roll_rate
-        bank = command + new_error
-        new_tan_bank = np.tan(bank)
-        turn = 0.5 * (tan_bank + new_tan_bank) * turn_rate_scale * substep
-        half_turn = 0.5 * turn
-        chord = state.airspeed * substep * np.sinc(half_turn / np.pi)
-        direction = course + half_turn
-        position[..., 0] += chord * np.cos(direction)
-        position[..., 1] += chord * np.sin(direction)
-        course = course + turn
-        tan_bank = new_tan_bank
-    return FixedWingState(position, wrap_angle(course), bank, roll_rate, state.airspeed)
+
+    roll_stiffness: float = quantity(3402.97, unit="1/s^2", low=0.0, low_open=True)
+    roll_damping: float = quantity(116.67, unit="1/s", low=0.0, low_open=True)
+    max_substep: float = quantity(0.005, unit="s", low=0.0, low_open=True)
+    autopilot: HeadingAutopilot = field(default_factory=HeadingAutopilot)
+    gravity: float = GRAVITY
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_gravity(self.gravity)
+
+    @property
+    def name(self) -> str:
+        """``"kinematic"``."""
+        return "kinematic"
+
+    def integrate(
+        self, state: FixedWingState, bank_command: ArrayLike, dt: float
+    ) -> FixedWingState:
+        """Advance the UAVs by ``dt`` [s] with ``bank_command`` [rad] held (zero-order hold).
+
+        Returns a new state (the input is not modified) whose ``bank_command`` is the one
+        held.
+        """
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        count, substep = substeps(dt, self.max_substep)
+        m00, m01, m10, m11 = _transition(self.roll_stiffness, self.roll_damping, substep)
+        command = np.asarray(bank_command, dtype=np.float64)
+        turn_rate_scale = self.gravity / state.airspeed
+        position = state.position.copy()
+        course = state.course
+        bank = state.bank
+        roll_rate = state.roll_rate
+        tan_bank = np.tan(bank)
+        for _ in range(count):
+            error = bank - command
+            new_error = m00 * error + m01 * roll_rate
+            roll_rate = m10 * error + m11 * roll_rate
+            bank = command + new_error
+            new_tan_bank = np.tan(bank)
+            course = turn_substep(
+                position,
+                course,
+                state.airspeed,
+                (tan_bank, new_tan_bank),
+                turn_rate_scale,
+                substep,
+            )
+            tan_bank = new_tan_bank
+        held = np.broadcast_to(command, np.shape(bank)).copy()
+        return FixedWingState(position, wrap_angle(course), bank, roll_rate, state.airspeed, held)

@@ -1,30 +1,88 @@
 """Scenarios: the validated description of one encounter that the simulator flies.
 
-These are plain frozen dataclasses: files are parsed into them at the edge
-(:mod:`wingfield.io.scenario_file`); the simulator never sees a dict from a file.
+These are frozen dataclasses whose fields declare their constraints
+(:mod:`wingfield.validation`); files are parsed into them at the edge
+(:mod:`wingfield.io.scenario_file`), and the library gets the same checks when it builds
+them directly. The simulator never sees a dict from a file.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
-from wingfield._validation import require_finite, require_positive
-from wingfield.guidance import GuidanceParams
+from wingfield.geometry import FloatArray
+from wingfield.guidance.protocol import GuidanceLaw
+from wingfield.guidance.registry import build_law, law_entry, with_changes
+from wingfield.models.protocol import VehicleModel
+from wingfield.models.registry import build_vehicle, vehicle_entry, vehicle_with_changes
+from wingfield.validation import FieldError, check_fields, quantity, text, vector
 
-__all__ = ["DEFAULT_DT", "AgentSpec", "ObstacleSpec", "Scenario"]
+__all__ = [
+    "DEFAULT_AGENT_RADIUS",
+    "DEFAULT_AIRSPEED",
+    "DEFAULT_DT",
+    "MIN_GOAL_RADIUS",
+    "AgentSpec",
+    "ObstacleSpec",
+    "Scenario",
+    "default_goal_radius",
+    "split_guidance",
+]
 
 #: The default simulation step [s].
 DEFAULT_DT = 0.05
+#: Airspeed of an agent that names none [m/s].
+DEFAULT_AIRSPEED = 15.0
+#: Protected radius of an agent that names none [m].
+DEFAULT_AGENT_RADIUS = 30.0
+#: The smallest default arrival radius [m].
+MIN_GOAL_RADIUS = 10.0
 
 
-def _vector(name: str, value: tuple[float, float]) -> None:
-    if len(value) != 2:
-        raise ValueError(f"{name} must have 2 components, got {len(value)}")
-    for component in value:
-        require_finite(name, component)
+def default_goal_radius(vehicle: VehicleModel, airspeed: float) -> float:
+    """The arrival distance of a UAV that names none [m]: its tightest turn radius, and no
+    less than :data:`MIN_GOAL_RADIUS`. A fixed-wing UAV cannot stop on a point, and a goal
+    closer than one turn radius to its track can only be circled."""
+    return max(MIN_GOAL_RADIUS, float(vehicle.turn_radius(airspeed)))
+
+
+def split_guidance(
+    method: str, model: str, values: Mapping[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Flat guidance values (SI) split between the law ``method`` and the stages of the
+    vehicle ``model`` (its heading-to-bank autopilot): a name both take (such as
+    ``jitter_suppression``) goes to both.
+
+    Raises
+    ------
+    ValueError
+        For a value that neither takes.
+    """
+    law_fields = set(law_entry(method).field_names())
+    stage_fields = set(vehicle_entry(model).stage_field_names())
+    unknown = sorted(set(values) - law_fields - stage_fields)
+    if unknown:
+        raise ValueError(
+            f"method {method!r} on vehicle model {model!r} takes no parameter {', '.join(unknown)}"
+        )
+    law_values = {key: value for key, value in values.items() if key in law_fields}
+    stage_values = {key: value for key, value in values.items() if key in stage_fields}
+    return law_values, stage_values
+
+
+def _default_law() -> GuidanceLaw:
+    law: GuidanceLaw = build_law()
+    return law
+
+
+def _default_vehicle() -> VehicleModel:
+    vehicle: VehicleModel = build_vehicle()
+    return vehicle
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -38,35 +96,43 @@ class AgentSpec:
     start, goal : tuple of float
         ENU positions [m].
     airspeed : float
-        [m/s], positive and constant.
+        [m/s], positive and constant (default :data:`DEFAULT_AIRSPEED`).
     protected_radius : float
-        ``b`` that the others' fields use for this UAV [m], positive.
+        ``b`` that the others' fields use for this UAV [m], positive (default
+        :data:`DEFAULT_AGENT_RADIUS`).
     course : float or None
         Initial course [rad]; ``None``: toward the goal.
     goal_radius : float or None
         Arrival distance [m]; ``None``: the default of :meth:`resolved_goal_radius`.
-    guidance : GuidanceParams
-        The law this UAV runs.
+    guidance : GuidanceLaw
+        The law this UAV runs (default: the Cauchy law with its defaults).
+    vehicle : VehicleModel
+        How it flies (default: the kinematic coordinated-turn model).
     """
 
-    id: str
-    start: tuple[float, float]
-    goal: tuple[float, float]
-    airspeed: float
-    protected_radius: float
-    course: float | None = None
-    goal_radius: float | None = None
-    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    id: str = text()
+    start: tuple[float, float] = vector()
+    goal: tuple[float, float] = vector()
+    airspeed: float = quantity(DEFAULT_AIRSPEED, unit="m/s", low=0.0, low_open=True)
+    protected_radius: float = quantity(DEFAULT_AGENT_RADIUS, unit="m", low=0.0, low_open=True)
+    course: float | None = quantity(None, unit="rad", file_name="heading", optional=True)
+    goal_radius: float | None = quantity(None, unit="m", low=0.0, low_open=True, optional=True)
+    guidance: GuidanceLaw = field(default_factory=_default_law)
+    vehicle: VehicleModel = field(default_factory=_default_vehicle)
 
     def __post_init__(self) -> None:
-        _vector("start", self.start)
-        _vector("goal", self.goal)
-        require_positive("airspeed", self.airspeed)
-        require_positive("protected_radius", self.protected_radius)
-        if self.course is not None:
-            require_finite("course", self.course)
-        if self.goal_radius is not None:
-            require_positive("goal_radius", self.goal_radius)
+        check_fields(self)
+
+    def with_guidance(self, changes: Mapping[str, Any]) -> AgentSpec:
+        """This agent with some guidance parameters changed (field names, SI units), the
+        law's and its vehicle autopilot's alike (see :func:`split_guidance`); ``"method"``
+        switches the law, keeping every parameter the new law also has."""
+        method = str(changes.get("method", self.guidance.name))
+        flat = {key: value for key, value in changes.items() if key != "method"}
+        law_values, stage_values = split_guidance(method, self.vehicle.name, flat)
+        law = with_changes(self.guidance, {"method": method, **law_values})
+        vehicle = vehicle_with_changes(self.vehicle, stage_values)
+        return replace(self, guidance=law, vehicle=vehicle)
 
     def initial_course(self) -> float:
         """The initial course [rad]: as given, or toward the goal."""
@@ -74,18 +140,11 @@ class AgentSpec:
             return self.course
         return math.atan2(self.goal[1] - self.start[1], self.goal[0] - self.start[0])
 
-    def resolved_goal_radius(self, gravity: float = 9.80665) -> float:
-        """Arrival distance [m].
-
-        By default, the UAV's tightest turn radius at its bank limit,
-        ``V^2 / (g tan(max_bank))``, and no less than 10 m: a fixed-wing UAV cannot stop
-        on a point, and a goal closer than one turn radius to its track can only be
-        circled.
-        """
+    def resolved_goal_radius(self) -> float:
+        """Arrival distance [m]: as given, or :func:`default_goal_radius`."""
         if self.goal_radius is not None:
             return self.goal_radius
-        turn_radius = self.airspeed**2 / (gravity * math.tan(self.guidance.max_bank))
-        return max(10.0, turn_radius)
+        return default_goal_radius(self.vehicle, self.airspeed)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -101,83 +160,124 @@ class ObstacleSpec:
     velocity : tuple of float
         [m/s]; zero for a static obstacle.
     protected_radius : float
-        ``b`` of its field [m], positive.
+        ``b`` of its field [m], positive; 10 m by default (scenario files require it).
     """
 
-    id: str
-    position: tuple[float, float]
-    velocity: tuple[float, float] = (0.0, 0.0)
-    protected_radius: float = 10.0
+    id: str = text()
+    position: tuple[float, float] = vector()
+    velocity: tuple[float, float] = vector((0.0, 0.0), unit="m/s")
+    protected_radius: float = quantity(10.0, unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        _vector("position", self.position)
-        _vector("velocity", self.velocity)
-        require_positive("protected_radius", self.protected_radius)
+        check_fields(self)
+
+    @property
+    def static(self) -> bool:
+        """Whether it stands still."""
+        return self.velocity == (0.0, 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     """One encounter: agents, obstacles, how long and how finely to fly it.
 
+    Besides each field's own constraints, a scenario's ids are unique, its ``dt`` does not
+    exceed its duration, and no agent starts or ends inside a static obstacle or starts
+    closer to another than the larger of their protected radii.
+
     Parameters
     ----------
     name : str
     duration : float
         Longest simulated time [s].
-    dt : float
-        Guidance and integration step [s] (default :data:`DEFAULT_DT`).
     agents : tuple of AgentSpec
         At least one.
     obstacles : tuple of ObstacleSpec
+    dt : float
+        Guidance and integration step [s] (default :data:`DEFAULT_DT`).
     description : str
     """
 
-    name: str
-    duration: float
-    agents: tuple[AgentSpec, ...]
+    name: str = text()
+    duration: float = quantity(unit="s", low=0.0, low_open=True)
+    agents: tuple[AgentSpec, ...] = ()
     obstacles: tuple[ObstacleSpec, ...] = ()
-    dt: float = DEFAULT_DT
-    description: str = ""
+    dt: float = quantity(DEFAULT_DT, unit="s", low=0.0, low_open=True)
+    description: str = text("", required=False)
 
     def __post_init__(self) -> None:
-        require_positive("duration", self.duration)
-        require_positive("dt", self.dt)
+        check_fields(self)
         if self.dt > self.duration:
-            raise ValueError(f"dt ({self.dt}) must not exceed duration ({self.duration})")
+            raise FieldError("dt", self.dt, f"must not exceed duration ({self.duration:g})")
         if not self.agents:
-            raise ValueError("a scenario needs at least one agent")
-        ids = [agent.id for agent in self.agents] + [obstacle.id for obstacle in self.obstacles]
-        duplicates = sorted({name for name in ids if ids.count(name) > 1})
-        if duplicates:
-            raise ValueError(f"ids must be unique, repeated: {', '.join(duplicates)}")
+            raise FieldError("agents", (), "needs at least one agent")
+        self._check_ids()
+        self._check_geometry()
+
+    def _check_ids(self) -> None:
+        seen: dict[str, str] = {}
+        paths = [f"agents[{i}]" for i in range(len(self.agents))]
+        paths += [f"obstacles[{i}]" for i in range(len(self.obstacles))]
+        for path, body_id in zip(paths, self.body_ids, strict=True):
+            if body_id in seen:
+                raise FieldError(f"{path}.id", body_id, f"repeats the id of {seen[body_id]}")
+            seen[body_id] = path
+
+    def _check_geometry(self) -> None:
+        static = [obstacle for obstacle in self.obstacles if obstacle.static]
+        ends = np.array([(agent.start, agent.goal) for agent in self.agents], dtype=np.float64)
+        if static:
+            centres = np.array([obstacle.position for obstacle in static], dtype=np.float64)
+            radii = np.array([obstacle.protected_radius for obstacle in static])
+            # (agent, start or goal, obstacle), searched in that order for the first inside
+            gap = np.hypot(*np.moveaxis(ends[:, :, None] - centres, -1, 0))
+            inside = gap < radii
+            if inside.any():
+                index, which, hit = np.unravel_index(int(np.argmax(inside)), inside.shape)
+                obstacle = static[hit]
+                key = ("start", "goal")[which]
+                raise FieldError(
+                    f"agents[{index}].{key}",
+                    list(getattr(self.agents[index], key)),
+                    f"lies inside static obstacle {obstacle.id!r}: {gap[index, which, hit]:.3g} m "
+                    f"from its centre, protected radius {obstacle.protected_radius:.3g} m",
+                )
+        if len(self.agents) < 2:
+            return
+        from scipy.spatial import cKDTree
+
+        starts = ends[:, 0]
+        radius = np.array([agent.protected_radius for agent in self.agents])
+        pairs = cKDTree(starts).query_pairs(float(radius.max()), output_type="ndarray")
+        if pairs.size == 0:
+            return
+        first, second = pairs[:, 0], pairs[:, 1]
+        distance = np.hypot(*(starts[second] - starts[first]).T)
+        needed = np.maximum(radius[first], radius[second])
+        close = np.flatnonzero(distance < needed)
+        if close.size:
+            # the first pair in reading order: the latest agent of the lowest pair
+            worst = close[np.lexsort((first[close], second[close]))[0]]
+            later = self.agents[second[worst]]
+            raise FieldError(
+                f"agents[{second[worst]}].start",
+                list(later.start),
+                f"lies {distance[worst]:.3g} m from the start of "
+                f"{self.agents[first[worst]].id!r}, closer than the larger protected radius "
+                f"{needed[worst]:.3g} m",
+            )
 
     @property
     def body_ids(self) -> tuple[str, ...]:
         """Ids of all bodies: the agents first, then the obstacles."""
         return tuple(a.id for a in self.agents) + tuple(o.id for o in self.obstacles)
 
-    def agent_arrays(
-        self, gravity: float = 9.80665
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The agents as arrays: starts and goals ``(N, 2)`` [m], airspeeds ``(N,)``
-        [m/s] and goal radii ``(N,)`` [m] (for ``gravity`` [m/s^2])."""
-        agents = self.agents
-        return (
-            np.array([a.start for a in agents], dtype=np.float64).reshape(len(agents), 2),
-            np.array([a.goal for a in agents], dtype=np.float64).reshape(len(agents), 2),
-            np.array([a.airspeed for a in agents], dtype=np.float64),
-            np.array([a.resolved_goal_radius(gravity) for a in agents], dtype=np.float64),
-        )
+    @property
+    def n_steps(self) -> int:
+        """Steps of ``dt`` the scenario lasts at most."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
 
-    def obstacle_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """The obstacles' start positions and velocities, ``(M, 2)`` each [m], [m/s]."""
-        count = len(self.obstacles)
-        return (
-            np.array([o.position for o in self.obstacles], dtype=np.float64).reshape(count, 2),
-            np.array([o.velocity for o in self.obstacles], dtype=np.float64).reshape(count, 2),
-        )
-
-    def body_radii(self) -> np.ndarray:
+    def body_radii(self) -> FloatArray:
         """Protected radii of all bodies, agents first ``(N + M,)`` [m]."""
         return np.array(
             [a.protected_radius for a in self.agents]

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from wingfield.fields._vectors import FloatArray
+from wingfield.geometry import FloatArray
 from wingfield.sim.scenario import Scenario
 
 __all__ = ["Trajectory"]

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from wingfield.campaign.summary import paired_risk_ratio
-from wingfield.viz._mpl import new_figure
+from wingfield.viz.backend import new_figure
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -21,7 +21,7 @@ import numpy as np
 
 from wingfield.fields.cauchy import DEFAULT_K_REP0, adaptive_gains
 from wingfield.sim.trajectory import Trajectory
-from wingfield.viz._mpl import new_figure
+from wingfield.viz.backend import new_figure
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

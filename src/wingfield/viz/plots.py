@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from wingfield.fields._vectors import FloatArray
 from wingfield.fields.cauchy import (
     DEFAULT_GAMMA,
     DEFAULT_K_REP0,
@@ -27,9 +26,10 @@ from wingfield.fields.cauchy import (
     ellipse_force,
     ellipse_potential,
 )
+from wingfield.geometry import FloatArray
 from wingfield.metrics import PairMetrics, ScenarioMetrics, pair_metrics
 from wingfield.sim.trajectory import Trajectory
-from wingfield.viz._mpl import new_figure, require_matplotlib
+from wingfield.viz.backend import new_figure, require_matplotlib
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -440,7 +440,7 @@ def plot_roll(trajectory: Trajectory, *, title: str | None = None) -> Figure:
 
     Each agent's bank (solid) and the command it was given (thin, dashed, same colour,
     drawn as held over each step) while it was flying, up to and including its arrival
-    sample; dashed grey lines at +- the bank limit of each distinct guidance.
+    sample; dashed grey lines at +- the bank limit of each distinct vehicle.
 
     Parameters
     ----------
@@ -485,7 +485,7 @@ def plot_roll(trajectory: Trajectory, *, title: str | None = None) -> Figure:
         if label_agents:
             handles.append(line)
 
-    limits = sorted({agent.guidance.max_bank for agent in scenario.agents})
+    limits = sorted({agent.vehicle.max_bank for agent in scenario.agents})
     for limit in limits:
         for sign in (1.0, -1.0):
             ax.axhline(

@@ -1,29 +1,57 @@
 """The gain-sensitivity figure: success rate and smallest separation over a grid of
-``k_rep0`` and the protected radius ``b`` (see :mod:`wingfield.analysis.sensitivity`).
+``k_rep0`` and the protected radius ``b`` (see :mod:`wingfield.reports.sensitivity`).
 
 matplotlib is imported only when the function runs.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+import math
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from wingfield.analysis.sensitivity import (
-    PAPER_K_REP0,
-    PAPER_PROTECTED_RADIUS,
-    SensitivityResult,
-)
-from wingfield.fields._vectors import FloatArray
-from wingfield.viz._mpl import new_figure, require_matplotlib
+from wingfield.geometry import FloatArray
+from wingfield.viz.backend import new_figure, require_matplotlib
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
 
-__all__ = ["plot_sensitivity"]
+__all__ = ["GainGrid", "plot_sensitivity"]
+
+
+class GainGrid(Protocol):
+    """What the figure shows of a gain grid (K values of ``k_rep0``, B radii, E
+    encounters per cell), as :class:`wingfield.reports.sensitivity.SensitivityResult`
+    holds it."""
+
+    @property
+    def k_rep0_values(self) -> FloatArray:
+        """``(K,)`` [m]."""
+        ...  # pragma: no cover
+
+    @property
+    def radius_values(self) -> FloatArray:
+        """``(B,)`` [m]."""
+        ...  # pragma: no cover
+
+    @property
+    def encounters(self) -> tuple[Any, ...]:
+        """The E encounters."""
+        ...  # pragma: no cover
+
+    @property
+    def success_rate(self) -> FloatArray:
+        """``(K, B)``."""
+        ...  # pragma: no cover
+
+    @property
+    def min_separation_ratio(self) -> FloatArray:
+        """``(K, B)``."""
+        ...  # pragma: no cover
+
 
 #: Cell values whose colour is darker than this luminance get white text.
 _DARK_LUMINANCE = 0.45
@@ -40,7 +68,7 @@ def _heat_map(
     figure: Figure,
     ax: Axes,
     values: FloatArray,
-    result: SensitivityResult,
+    result: GainGrid,
     *,
     cmap: str,
     norm: Normalize,
@@ -75,7 +103,7 @@ def _heat_map(
     figure.colorbar(image, ax=ax, label=colourbar_label, shrink=0.9)
 
 
-def _mark(ax: Axes, result: SensitivityResult, k_rep0: float, radius: float) -> bool:
+def _mark(ax: Axes, result: GainGrid, k_rep0: float, radius: float) -> bool:
     """Outline the cell at (``k_rep0``, ``radius``) if the grid has it."""
     from matplotlib.patches import Rectangle
 
@@ -98,9 +126,9 @@ def _mark(ax: Axes, result: SensitivityResult, k_rep0: float, radius: float) -> 
 
 
 def plot_sensitivity(
-    result: SensitivityResult,
+    result: GainGrid,
     *,
-    marked: tuple[float, float] = (PAPER_K_REP0, PAPER_PROTECTED_RADIUS),
+    marked: tuple[float, float] | None = None,
     title: str | None = None,
 ) -> Figure:
     """Two heat maps of a gain grid: success rate, and smallest separation over ``b``.
@@ -111,10 +139,10 @@ def plot_sensitivity(
 
     Parameters
     ----------
-    result : SensitivityResult
-    marked : tuple of float
-        ``(k_rep0 [m], b [m])`` of the cell to outline (default: the paper's 30 and
-        30 m); nothing is outlined if the grid does not hold it.
+    result : GainGrid
+    marked : tuple of float, optional
+        ``(k_rep0 [m], b [m])`` of the cell to outline (the paper's, for the
+        reproduction); nothing is outlined if the grid does not hold it.
     title : str, optional
         Default: a title naming the number of encounters per cell.
 
@@ -164,7 +192,7 @@ def plot_sensitivity(
     )
     separation_ax.set_title("min separation / b over the encounters", fontsize=10)
 
-    k_rep0, radius = marked
+    k_rep0, radius = marked if marked is not None else (math.nan, math.nan)
     outlined = [_mark(ax, result, k_rep0, radius) for ax in (success_ax, separation_ax)]
     heading = (
         title

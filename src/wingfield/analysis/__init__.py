@@ -1,1 +1,0 @@
-"""Measurements behind the reproduction report: comparisons of guidance variants by scenario."""

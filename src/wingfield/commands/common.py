@@ -1,0 +1,266 @@
+"""What the subcommands share: argument types, JSON output, flying with a progress bar,
+writing a flight's figures and data, the summary table, and compiling the kernels with a
+word and a progress indication.
+
+Only the standard library is imported at the top (``wingfield --help`` stays fast).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from wingfield.metrics import ScenarioMetrics
+    from wingfield.sim import Scenario, Trajectory
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "InputError",
+    "file_stem",
+    "finite_float",
+    "fly",
+    "positive_float",
+    "prepare_kernels",
+    "print_json",
+    "summary_rows",
+    "worker_count",
+    "write_outputs",
+]
+
+#: Exit code for bad input.
+EXIT_BAD_INPUT = 2
+#: How long compiling (rather than loading from the cache) may take before it is announced.
+ANNOUNCE_AFTER_S = 1.0
+
+
+class InputError(Exception):
+    """A problem with what the user asked for; printed as one line, exit code 2."""
+
+
+def print_json(value: Any) -> None:
+    """``value`` as indented JSON on standard output (no NaN or infinity)."""
+    json.dump(value, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")
+
+
+def worker_count(text: str) -> int:
+    """``argparse`` type of a ``--workers`` option: a whole number, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
+def _float_argument(text: str, *, positive: bool) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or (positive and value <= 0.0):
+        kind = "a positive finite number" if positive else "finite"
+        raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """``argparse`` type: a positive finite number."""
+    return _float_argument(text, positive=True)
+
+
+def finite_float(text: str) -> float:
+    """``argparse`` type: a finite number."""
+    return _float_argument(text, positive=False)
+
+
+def _announce(pending: Any, total: int, finished: Any) -> None:
+    """Wait for ``pending()`` to turn false; if that takes longer than
+    :data:`ANNOUNCE_AFTER_S`, say so and show how many of ``total`` are ``finished()``."""
+    deadline = time.monotonic() + ANNOUNCE_AFTER_S
+    while pending() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if not pending():
+        return
+    from tqdm import tqdm
+
+    print("compiling kernels, first run only", file=sys.stderr, flush=True)
+    with tqdm(total=total, desc="kernels", unit="family", file=sys.stderr, leave=False) as bar:
+        while pending():
+            time.sleep(0.5)
+            bar.update(finished() - bar.n)
+            bar.refresh()
+        bar.update(finished() - bar.n)
+
+
+def prepare_kernels(families: Sequence[str] = ("step",), *, parallel: bool = False) -> None:
+    """Compile (or load from numba's cache) kernel families before they are used.
+
+    Loading takes a moment; compiling takes a minute or two, once: if the families are
+    not ready after :data:`ANNOUNCE_AFTER_S`, one line says so on standard error
+    (``compiling kernels, first run only``) and a progress bar counts the families done,
+    with the time elapsed, until they are. With ``parallel``, the two-phase step and the
+    other families compile in two processes at once.
+    """
+    from wingfield.sim.compilation import warm
+
+    if parallel and len(families) > 1:
+        _prepare_in_processes(families)
+        return
+    finished: list[str] = []
+    failure: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            warm(families, done=finished.append)
+        except BaseException as error:  # reported in the calling thread
+            failure.append(error)
+
+    worker = threading.Thread(target=work, name="wingfield-compile", daemon=True)
+    worker.start()
+    _announce(worker.is_alive, len(families), lambda: len(finished))
+    worker.join()
+    if failure:
+        raise failure[0]
+
+
+def _prepare_in_processes(families: Sequence[str]) -> None:
+    import subprocess
+
+    groups = [[name for name in families if name == "step"]]
+    groups.append([name for name in families if name != "step"])
+    processes = [
+        subprocess.Popen(
+            [sys.executable, "-c", f"from wingfield.sim.compilation import warm; warm({group!r})"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for group in groups
+        if group
+    ]
+    sizes = [len(group) for group in groups if group]
+
+    def finished() -> int:
+        return sum(
+            size
+            for size, process in zip(sizes, processes, strict=True)
+            if process.poll() is not None
+        )
+
+    _announce(
+        lambda: any(process.poll() is None for process in processes), len(families), finished
+    )
+    for process in processes:
+        _, errors = process.communicate()
+        if process.returncode != 0:
+            raise RuntimeError(f"compiling the kernels failed: {errors.strip().splitlines()[-1:]}")
+
+
+def fly(scenario: Scenario, show_progress: bool, engine: str = "auto") -> Trajectory:
+    """Fly a scenario with a progress bar on standard error (when ``show_progress``),
+    compiling the kernels first when the compiled engine flies it."""
+    from tqdm import tqdm
+
+    from wingfield.sim import World, choose_engine, simulate
+
+    if choose_engine(engine, World.from_scenario(scenario)) == "compiled":
+        prepare_kernels(("step",))
+    with tqdm(
+        total=scenario.n_steps,
+        desc=scenario.name,
+        unit="step",
+        disable=None if show_progress else True,
+        leave=False,
+        file=sys.stderr,
+    ) as bar:
+
+        def advance(done: int, total: int) -> None:
+            bar.update(done - bar.n)
+
+        return simulate(scenario, engine=engine, progress=advance)
+
+
+def file_stem(name: str) -> str:
+    """A scenario name made safe as the start of a file name inside the output folder."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip(".")
+    return stem or "scenario"
+
+
+def write_outputs(
+    trajectory: Trajectory, metrics: ScenarioMetrics, out: Path, file_format: str
+) -> list[Path]:
+    """A flight's map, roll response, trajectory data and JSON summary, written into
+    ``out``."""
+    from wingfield.atomic import write_text_atomic
+    from wingfield.io.results import metrics_to_dict, write_trajectory
+    from wingfield.viz import plot_roll, plot_trajectories, save_figure
+
+    name = file_stem(trajectory.scenario.name)
+    return [
+        save_figure(
+            plot_trajectories(trajectory, metrics=metrics), out / f"{name}-trajectories.png"
+        ),
+        save_figure(plot_roll(trajectory), out / f"{name}-roll.png"),
+        write_trajectory(
+            trajectory, out / f"{name}-trajectory.{file_format}", file_format=file_format
+        ),
+        write_text_atomic(
+            out / f"{name}-summary.json", json.dumps(metrics_to_dict(metrics), indent=2) + "\n"
+        ),
+    ]
+
+
+def summary_rows(results: Sequence[ScenarioMetrics]) -> str:
+    """The summary table: one row per flown scenario."""
+    header = (
+        "scenario",
+        "method",
+        "reached",
+        "violations",
+        "min sep [m]",
+        "min sep / b",
+        "max bank [deg]",
+        "reversals/min",
+    )
+    rows = [header]
+    for metrics in results:
+        rows.append(
+            (
+                metrics.scenario,
+                metrics.method,
+                f"{sum(a.reached_goal for a in metrics.agents)}/{len(metrics.agents)}",
+                str(metrics.violations),
+                f"{metrics.min_separation:.1f}",
+                f"{metrics.min_separation_ratio:.2f}",
+                f"{max(math.degrees(a.max_bank) for a in metrics.agents):.1f}",
+                f"{max(a.bank_reversals_per_min for a in metrics.agents):.1f}",
+            )
+        )
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True))
+        for row in rows
+    ]
+    lines.insert(1, "  ".join("-" * width for width in widths))
+    return "\n".join(lines)
+
+
+def elapsed_reporter() -> Any:
+    """A function that prints a message on standard error with the seconds elapsed."""
+    start = time.perf_counter()
+
+    def say(message: str) -> None:
+        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+    return say

@@ -1,0 +1,95 @@
+"""``wingfield run``: fly a scenario and report its metrics."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from wingfield.commands.common import InputError, fly, print_json, summary_rows, write_outputs
+
+__all__ = ["add_parser"]
+
+
+def _command(arguments: argparse.Namespace) -> int:
+    from wingfield.io import load_scenario
+    from wingfield.io.results import metrics_to_dict
+    from wingfield.metrics import scenario_metrics
+
+    overrides = list(arguments.set or [])
+    scenario = load_scenario(arguments.scenario, overrides)
+    if arguments.method is not None:
+        scenario = _with_method(scenario, arguments.method)
+    trajectory = fly(scenario, show_progress=not arguments.json, engine=arguments.engine)
+    metrics = scenario_metrics(trajectory)
+    written = []
+    if arguments.out is not None:
+        written = write_outputs(trajectory, metrics, Path(arguments.out), arguments.format)
+    if arguments.json:
+        print_json(metrics_to_dict(metrics))
+    else:
+        print(summary_rows([metrics]))
+        for path in written:
+            print(f"wrote {path}")
+    return 0
+
+
+def _with_method(scenario: Any, method: str) -> Any:
+    """``--method`` applies to every agent, also those with a guidance table of their own."""
+    from dataclasses import replace
+
+    from wingfield.guidance import METHODS
+
+    if method not in METHODS:
+        known = ", ".join(METHODS)
+        raise InputError(f"--method: unknown guidance law {method!r} (registered: {known})")
+    agents = tuple(agent.with_guidance({"method": method}) for agent in scenario.agents)
+    return replace(scenario, agents=agents)
+
+
+def add_parser(commands: Any) -> None:
+    """Add the ``run`` subcommand."""
+    run = commands.add_parser(
+        "run",
+        help="fly a scenario and report its metrics",
+        description="Fly a built-in scenario (by name) or a scenario file (TOML) and report "
+        "separation, arrival and control metrics.",
+    )
+    run.add_argument(
+        "scenario", metavar="SCENARIO", help="a built-in name or a path to a .toml file"
+    )
+    run.add_argument(
+        "--method",
+        metavar="LAW",
+        help="guidance law for every agent, by its registered name: cauchy (the paper's "
+        "field), khatib, none, or any law registered since (default: "
+        "the scenario's, else cauchy)",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario key by dotted path, e.g. guidance.form=paper, "
+        "agents.0.airspeed_mps=20 or agents.uav1.goal=[900,900] (repeatable)",
+    )
+    run.add_argument(
+        "--engine",
+        choices=("auto", "numpy", "compiled"),
+        default="auto",
+        help="numpy (any law), compiled (the laws and models with a compiled twin; says "
+        "so otherwise), or auto (default: compiled from 100 UAVs when it can)",
+    )
+    run.add_argument(
+        "--out",
+        metavar="DIR",
+        help="write NAME-trajectories.png, NAME-roll.png, NAME-trajectory.csv|parquet and "
+        "NAME-summary.json into DIR",
+    )
+    run.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="trajectory data format with --out (default: csv; parquet needs wingfield[parquet])",
+    )
+    run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    run.set_defaults(handler=_command)

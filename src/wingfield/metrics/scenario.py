@@ -1,0 +1,277 @@
+"""Metrics of a flown scenario, from its trajectory: separation, violations, path, control.
+
+Definitions shared by the command line, the tests and campaigns (the step quantities of
+:mod:`wingfield.metrics.steps`):
+
+- The separation of two bodies is their closest approach over each time step, with both
+  moving linearly between samples, not only at the samples. A step counts for an agent
+  while it is still flying (it leaves at its goal); obstacles are there throughout.
+- A pair's protected radius is the obstacle's ``b`` for an agent-obstacle pair, and the
+  larger of the two ``b`` for two agents (neither may reach inside the other's). A pair
+  is violated when its separation falls below that radius.
+- Path: length flown, extra length over the straight line from start to goal, maximum
+  and RMS cross-track error from that line, time to goal.
+- Control: maximum absolute bank, fraction of time at the bank limit, bank-command sign
+  reversals per minute (a reversal is counted when the command crosses from beyond
+  ``+deadband`` to beyond ``-deadband`` or back, default 0.5 degrees), RMS roll rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from wingfield.fields.vector_field import cross_track_error
+from wingfield.geometry import FloatArray, closest_approach
+from wingfield.metrics.steps import (
+    DEFAULT_REVERSAL_DEADBAND,
+    count_reversals,
+    extra_path_length,
+    path_increment,
+)
+from wingfield.sim.trajectory import Trajectory
+
+__all__ = [
+    "AgentMetrics",
+    "PairMetrics",
+    "ScenarioMetrics",
+    "agent_metrics",
+    "pair_metrics",
+    "pair_min_distances",
+    "scenario_metrics",
+]
+
+#: Fraction of the bank limit above which the bank counts as "at the limit".
+_AT_LIMIT_FRACTION = 0.99
+
+
+@dataclass(frozen=True)
+class PairMetrics:
+    """Separation of one agent from one other body.
+
+    Attributes
+    ----------
+    first, second : str
+        Ids: an agent, then another agent or an obstacle.
+    min_distance : float
+        Closest approach [m].
+    time_of_min_distance : float
+        When it happened [s].
+    protected_radius : float
+        The radius the pair must keep [m].
+    violated : bool
+        ``min_distance < protected_radius``.
+    """
+
+    first: str
+    second: str
+    min_distance: float
+    time_of_min_distance: float
+    protected_radius: float
+    violated: bool
+
+
+@dataclass(frozen=True)
+class AgentMetrics:
+    """Path and control figures of one agent (SI units, radians).
+
+    Attributes
+    ----------
+    id : str
+    reached_goal : bool
+    time_to_goal : float or None
+        [s], ``None`` if the goal was not reached.
+    path_length, extra_path_length : float
+        [m]; the extra over the straight line is counted up to where the agent stopped.
+    max_cross_track, rms_cross_track : float
+        Distance from the straight line from start to goal [m].
+    max_bank : float
+        [rad]
+    fraction_at_bank_limit : float
+        Fraction of flying time with ``|bank| >= 0.99 max_bank``.
+    bank_reversals_per_min : float
+        Bank-command sign reversals per minute of flight.
+    rms_roll_rate : float
+        [rad/s]
+    """
+
+    id: str
+    reached_goal: bool
+    time_to_goal: float | None
+    path_length: float
+    extra_path_length: float
+    max_cross_track: float
+    rms_cross_track: float
+    max_bank: float
+    fraction_at_bank_limit: float
+    bank_reversals_per_min: float
+    rms_roll_rate: float
+
+
+@dataclass(frozen=True)
+class ScenarioMetrics:
+    """Everything measured on one flown scenario.
+
+    Attributes
+    ----------
+    scenario : str
+    method : str
+        The guidance method of the first agent (``"mixed"`` if they differ).
+    all_reached : bool
+    violations : int
+        Number of violated pairs.
+    min_separation : float
+        Smallest separation over all pairs [m] (infinite with no pair).
+    min_separation_ratio : float
+        Smallest separation over the pair's protected radius.
+    agents : tuple of AgentMetrics
+    pairs : tuple of PairMetrics
+    """
+
+    scenario: str
+    method: str
+    all_reached: bool
+    violations: int
+    min_separation: float
+    min_separation_ratio: float
+    agents: tuple[AgentMetrics, ...]
+    pairs: tuple[PairMetrics, ...]
+
+
+def pair_min_distances(trajectory: Trajectory) -> tuple[FloatArray, FloatArray]:
+    """Closest approach of every agent to every body, within steps.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+
+    Returns
+    -------
+    distance : ndarray, shape (N, N + M)
+        [m]; infinite on the diagonal and where a pair never flew a step together.
+    time : ndarray, shape (N, N + M)
+        When the closest approach happened [s]; NaN where the distance is infinite.
+    """
+    bodies = trajectory.body_position
+    agents = trajectory.position
+    n_agents = trajectory.n_agents
+    body_active = np.concatenate(
+        (trajectory.active, np.ones((trajectory.time.size, trajectory.n_obstacles), dtype=bool)),
+        axis=1,
+    )
+    relative = agents[:, :, None, :] - bodies[:, None, :, :]
+    if relative.shape[0] < 2:
+        distance = np.hypot(relative[..., 0], relative[..., 1])[:1]
+        fraction = np.zeros_like(distance)
+        counted = trajectory.active[:1, :, None] & body_active[:1, None, :]
+    else:
+        distance, fraction = closest_approach(relative[:-1], relative[1:])
+        counted = trajectory.active[:-1, :, None] & body_active[:-1, None, :]
+    counted = counted & ~np.eye(n_agents, bodies.shape[1], dtype=bool)[None]
+    distance = np.where(counted, distance, np.inf)
+    step = np.argmin(distance, axis=0)
+    best = np.take_along_axis(distance, step[None], axis=0)[0]
+    best_fraction = np.take_along_axis(fraction, step[None], axis=0)[0]
+    when = np.where(np.isfinite(best), (step + best_fraction) * trajectory.dt, np.nan)
+    return best, when
+
+
+def pair_metrics(trajectory: Trajectory) -> tuple[PairMetrics, ...]:
+    """Separation of each agent-agent pair (once) and each agent-obstacle pair."""
+    distance, when = pair_min_distances(trajectory)
+    ids = trajectory.scenario.body_ids
+    radii = trajectory.scenario.body_radii()
+    n_agents = trajectory.n_agents
+    result = []
+    for first in range(n_agents):
+        for second in range(first + 1, len(ids)):
+            if second < n_agents:
+                # the closest approach of two agents, seen from either side
+                closest = min(distance[first, second], distance[second, first])
+                moment = (
+                    when[first, second]
+                    if closest == distance[first, second]
+                    else when[second, first]
+                )
+                radius = max(radii[first], radii[second])
+            else:
+                closest = distance[first, second]
+                moment = when[first, second]
+                radius = radii[second]
+            if not math.isfinite(closest):
+                continue
+            result.append(
+                PairMetrics(
+                    first=ids[first],
+                    second=ids[second],
+                    min_distance=float(closest),
+                    time_of_min_distance=float(moment),
+                    protected_radius=float(radius),
+                    violated=bool(closest < radius),
+                )
+            )
+    return tuple(result)
+
+
+def _agent_metrics(trajectory: Trajectory, index: int, deadband: float) -> AgentMetrics:
+    agent = trajectory.scenario.agents[index]
+    # samples up to and including the one where the agent stopped
+    last = trajectory.last_flown_sample(index)
+    path = trajectory.position[: last + 1, index]
+    length = float(np.sum(path_increment(path[:-1], path[1:])))
+    start = np.asarray(agent.start)
+    goal = np.asarray(agent.goal)
+    line = goal - start
+    line_course = math.atan2(line[1], line[0])
+    error = np.abs(cross_track_error(path, start, line_course))
+    extra = extra_path_length(length, path[-1], start, goal)
+    bank = trajectory.bank[: last + 1, index]
+    flight_time = max(last * trajectory.dt, trajectory.dt)
+    reversals = count_reversals(trajectory.bank_command[:last, index], deadband)
+    limit = agent.vehicle.max_bank
+    time_to_goal = float(trajectory.time_to_goal[index]) if trajectory.reached[index] else None
+    return AgentMetrics(
+        id=agent.id,
+        reached_goal=bool(trajectory.reached[index]),
+        time_to_goal=time_to_goal,
+        path_length=length,
+        extra_path_length=float(extra),
+        max_cross_track=float(np.max(error)),
+        rms_cross_track=float(np.sqrt(np.mean(error**2))),
+        max_bank=float(np.max(np.abs(bank))),
+        fraction_at_bank_limit=float(np.mean(np.abs(bank) >= _AT_LIMIT_FRACTION * limit)),
+        bank_reversals_per_min=reversals / (flight_time / 60.0),
+        rms_roll_rate=float(np.sqrt(np.mean(trajectory.roll_rate[: last + 1, index] ** 2))),
+    )
+
+
+def agent_metrics(
+    trajectory: Trajectory, deadband: float = DEFAULT_REVERSAL_DEADBAND
+) -> tuple[AgentMetrics, ...]:
+    """Path and control figures of every agent."""
+    return tuple(_agent_metrics(trajectory, i, deadband) for i in range(trajectory.n_agents))
+
+
+def scenario_metrics(
+    trajectory: Trajectory, deadband: float = DEFAULT_REVERSAL_DEADBAND
+) -> ScenarioMetrics:
+    """All metrics of a flown scenario."""
+    pairs = pair_metrics(trajectory)
+    agents = agent_metrics(trajectory, deadband)
+    methods = {agent.guidance.name for agent in trajectory.scenario.agents}
+    violated: NDArray[np.bool_] = np.array([p.violated for p in pairs], dtype=bool)
+    return ScenarioMetrics(
+        scenario=trajectory.scenario.name,
+        method=methods.pop() if len(methods) == 1 else "mixed",
+        all_reached=bool(np.all(trajectory.reached)),
+        violations=int(np.count_nonzero(violated)),
+        min_separation=min((p.min_distance for p in pairs), default=math.inf),
+        min_separation_ratio=min(
+            (p.min_distance / p.protected_radius for p in pairs), default=math.inf
+        ),
+        agents=agents,
+        pairs=pairs,
+    )

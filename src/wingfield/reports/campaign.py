@@ -1,0 +1,146 @@
+"""``wingfield report DIR``: a Markdown report with plots of a campaign folder."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wingfield.atomic import write_text_atomic
+from wingfield.campaign.results import read_runs
+
+__all__ = ["format_interval", "write_report"]
+
+_SEPARATION_PNG = "min-separation.png"
+_RATES_PNG = "violation-rates.png"
+_FAULTS_PNG = "risk-ratio-faults.png"
+_DPI = 80
+
+
+def format_interval(values: Any, digits: int = 3) -> str:
+    """``[lo, hi]`` to ``digits`` significant digits, or ``"undefined"`` for ``None``."""
+    if values is None:
+        return "undefined"
+    return f"[{values[0]:.{digits}g}, {values[1]:.{digits}g}]"
+
+
+def _ratio(value: Any) -> str:
+    return "undefined" if value is None else f"{value:.3g}"
+
+
+def write_report(folder: Path) -> Path:
+    """Write ``folder/report.md`` and its PNGs from the runs and summary in ``folder``.
+
+    Returns
+    -------
+    Path
+        The report.
+
+    Raises
+    ------
+    ValueError
+        When the folder holds no campaign results.
+    """
+    from wingfield.viz.campaign_plots import (
+        FAULT_LABELS,
+        fault_risk_ratios,
+        plot_fault_risk_ratios,
+        plot_separation_histogram,
+        plot_violation_rates,
+    )
+    from wingfield.viz.plots import save_figure
+
+    summary_path = folder / "summary.json"
+    runs = read_runs(folder) if (folder / "runs").is_dir() else {}
+    if not runs or not summary_path.is_file():
+        raise ValueError(f"{folder}: no campaign results (runs/ and summary.json) to report")
+    summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    volumes = {name: entry["radius_m"] for name, entry in summary["volumes"].items()}
+    radius = summary["protected_radius_m"]
+    n = summary["completed"]
+
+    lines = [
+        f"# Campaign report: {summary['name']}",
+        "",
+        f"{n} of {summary['runs']} runs completed; each run flown with the guidance law "
+        'and unmitigated (`method = "none"`), on the same encounter.',
+        "",
+        "| | with avoidance | unmitigated |",
+        "|---|---|---|",
+        f"| violations (separation < {radius:g} m) | {summary['violations']} "
+        f"| {summary['unmitigated_violations']} |",
+        f"| violation rate (95% Wilson) | {summary['violation_rate']:.4g} "
+        f"{format_interval(summary['violation_rate_95'])} | "
+        f"{summary['unmitigated_violation_rate']:.4g} "
+        f"{format_interval(summary['unmitigated_violation_rate_95'])} |",
+        f"| smallest separation [m] | {summary['min_separation_m']['min']:.1f} "
+        f"| {summary['unmitigated_min_separation_m']['min']:.1f} |",
+        f"| 1% quantile of separation [m] | {summary['min_separation_m']['q0.01']:.1f} "
+        f"| {summary['unmitigated_min_separation_m']['q0.01']:.1f} |",
+        f"| median separation [m] | {summary['min_separation_m']['q0.5']:.1f} "
+        f"| {summary['unmitigated_min_separation_m']['q0.5']:.1f} |",
+        f"| reached the goal | {summary['reached']} | {summary['unmitigated_reached']} |",
+    ]
+    for name, entry in summary["volumes"].items():
+        lines.append(
+            f"| {name} ({entry['radius_m']:g} m) breaches | {entry['count']} "
+            f"| {entry['unmitigated_count']} |"
+        )
+    lines += [
+        "",
+        f"**Risk ratio** (violations with avoidance / unmitigated, same runs): "
+        f"**{_ratio(summary['risk_ratio'])}**, 95% paired bootstrap interval "
+        f"{format_interval(summary['risk_ratio_95'])}.",
+        "",
+    ]
+    for name, entry in summary["volumes"].items():
+        lines.append(
+            f"- {name} risk ratio: {_ratio(entry['risk_ratio'])}, 95% "
+            f"{format_interval(entry['risk_ratio_95'])}"
+        )
+    lines += [
+        "",
+        f"Mean extra path with avoidance: {summary['mean_extra_path_m']:.1f} m; largest bank "
+        f"{summary['max_bank_deg']:.1f} deg; mean bank reversals per run "
+        f"{summary['mean_bank_reversals']:.2f}.",
+        "",
+        "## Minimum separation",
+        "",
+        f"![minimum separation]({_SEPARATION_PNG})",
+        "",
+    ]
+    save_figure(
+        plot_separation_histogram(runs, radius, volumes), folder / _SEPARATION_PNG, dpi=_DPI
+    )
+    if "crossing_angle_deg" in runs:
+        save_figure(plot_violation_rates(runs), folder / _RATES_PNG, dpi=_DPI)
+        lines += [
+            "## Violation rate against the encounter geometry",
+            "",
+            f"![violation rates]({_RATES_PNG})",
+            "",
+        ]
+    swept = [column for column in FAULT_LABELS if np.unique(runs[column]).size > 1]
+    lines += ["## Risk ratio against the fault levels", ""]
+    if swept:
+        seed = int(json.loads((folder / "campaign.json").read_text())["seed"])
+        tables = {column: fault_risk_ratios(runs, column, 1000, seed) for column in swept}
+        save_figure(plot_fault_risk_ratios(tables), folder / _FAULTS_PNG, dpi=_DPI)
+        lines += [f"![risk ratio against faults]({_FAULTS_PNG})", ""]
+        for column, rows in tables.items():
+            lines += [
+                f"| {FAULT_LABELS[column]} | runs | violations | unmitigated | risk ratio (95%) |",
+                "|---|---|---|---|---|",
+            ]
+            lines += [
+                f"| {row['level']:g} | {row['runs']} | {row['violations']} "
+                f"| {row['unmitigated_violations']} | {_ratio(row['risk_ratio'])} "
+                f"{format_interval(row['risk_ratio_95'])} |"
+                for row in rows
+            ]
+            lines.append("")
+    else:
+        lines += ["No fault was swept in this campaign (one level of each).", ""]
+    return write_text_atomic(folder / "report.md", "\n".join(lines))
