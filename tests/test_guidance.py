@@ -439,6 +439,9 @@ def test_guidance_is_finite_for_coincident_bodies_and_zero_relative_velocity() -
             assert np.all(np.isfinite(memory.force_east)) and np.all(
                 np.isfinite(memory.force_north)
             )
+    obstacle_law = build_law("velocity-obstacle")
+    command, _ = obstacle_law.command(scene, obstacle_law.initial_memory((2,)), 0.05)
+    assert np.all(np.isfinite(command.course)) and np.all(command.authority == 1.0)
 
 
 @pytest.mark.parametrize(
@@ -619,7 +622,7 @@ def test_a_frame_bound_law_passes_the_check_without_equivariance() -> None:
 
 
 def test_the_registry_lists_the_laws_with_the_default_first() -> None:
-    assert METHODS == tuple(LAWS) == ("cauchy", "khatib", "none")
+    assert METHODS == tuple(LAWS) == ("cauchy", "khatib", "none", "velocity-obstacle")
     assert METHODS[0] == DEFAULT_METHOD
     assert build_law() == build_law(DEFAULT_METHOD) == PotentialFieldLaw()
     for method in METHODS:

@@ -62,7 +62,7 @@ def add_parser(commands: Any) -> None:
         "--method",
         metavar="LAW",
         help="guidance law for every agent, by its registered name: cauchy (the paper's "
-        "field), khatib, none, or any law registered since (default: "
+        "field), khatib, none, velocity-obstacle, or any law registered since (default: "
         "the scenario's, else cauchy)",
     )
     run.add_argument(

@@ -90,7 +90,7 @@ class GuidanceLaw(Protocol):
 
     @property
     def name(self) -> str:
-        """The registered name of the law (``"cauchy"``, ``"khatib"``)."""
+        """The registered name of the law (``"cauchy"``, ``"velocity-obstacle"``)."""
         ...  # pragma: no cover
 
     def initial_memory(self, shape: tuple[int, ...]) -> Any:

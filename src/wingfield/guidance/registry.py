@@ -24,6 +24,7 @@ from wingfield.guidance.confidence import TurnConfidence
 from wingfield.guidance.potential_field import PotentialFieldLaw
 from wingfield.guidance.protocol import GuidanceLaw
 from wingfield.guidance.repulsion import CauchyRepulsion, KhatibRepulsion, NoRepulsion
+from wingfield.guidance.velocity_obstacle import VelocityObstacle, VelocityObstacleLaw
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -87,6 +88,12 @@ LAWS: Mapping[str, LawEntry] = {
         ),
         _potential_field("khatib", KhatibRepulsion, "Khatib's classic potential field"),
         _potential_field("none", NoRepulsion, "no avoidance: straight to the goal"),
+        LawEntry(
+            "velocity-obstacle",
+            {"avoidance": VelocityObstacle},
+            VelocityObstacleLaw.build,
+            "sampled velocity obstacle: the course of least cost at constant airspeed",
+        ),
     )
 }
 #: The registered names.
