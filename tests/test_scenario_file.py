@@ -717,7 +717,7 @@ def test_bad_choice_lists_the_options(tmp_path: Path) -> None:
 def test_unknown_vehicle_model_lists_the_registered_ones(tmp_path: Path) -> None:
     error = load_error(write(tmp_path, edited("roll_damping = 90.0", 'model = "rigid"')))
 
-    assert error.problem == "must be one of 'kinematic'"
+    assert error.problem == "must be one of 'kinematic', 'first-order-roll'"
 
 
 def test_unknown_method_lists_the_registered_ones(tmp_path: Path) -> None:

@@ -6,10 +6,13 @@
   fixed-wing model flies (bank limit, gain, the shaping that suppresses jitter);
 - :mod:`~wingfield.models.fixed_wing`: the coordinated-turn model with MATLAB's roll loop
   (``"kinematic"``) and what every fixed-wing model shares (:class:`BankToTurnModel`);
+- :mod:`~wingfield.models.first_order_roll`: the same turn with a first-order roll lag
+  (``"first-order-roll"``);
 - :mod:`~wingfield.models.registry`: the models by name (:data:`VEHICLES`).
 """
 
 from wingfield.models.autopilot import HeadingAutopilot
+from wingfield.models.first_order_roll import FirstOrderRoll
 from wingfield.models.fixed_wing import (
     BankToTurnModel,
     CoordinatedTurn,
@@ -34,6 +37,7 @@ __all__ = [
     "VEHICLES",
     "BankToTurnModel",
     "CoordinatedTurn",
+    "FirstOrderRoll",
     "FixedWingState",
     "HeadingAutopilot",
     "VehicleEntry",

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from wingfield.models.autopilot import HeadingAutopilot
+from wingfield.models.first_order_roll import FirstOrderRoll
 from wingfield.models.fixed_wing import CoordinatedTurn
 from wingfield.models.protocol import VehicleModel
 
@@ -79,6 +80,12 @@ VEHICLES: Mapping[str, VehicleEntry] = {
             CoordinatedTurn,
             {"autopilot": HeadingAutopilot},
             "coordinated turn, MATLAB's second-order roll loop",
+        ),
+        VehicleEntry(
+            "first-order-roll",
+            FirstOrderRoll,
+            {"autopilot": HeadingAutopilot},
+            "coordinated turn, the bank lagging its command (first order)",
         ),
     )
 }
