@@ -727,3 +727,33 @@ def test_run_out_never_writes_outside_the_folder(
     path = write(tmp_path, "escape.toml", MINI.replace('name = "mini"', 'name = "../escaped"'))
     run_cli(capsys, "run", str(path), "--out", str(tmp_path / "out"), "--json")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["escape.toml", "out"]
+
+
+def _slow_warm(seconds: float) -> Any:
+    import time
+
+    def warm(families: Any, done: Any = None) -> None:
+        for name in families:
+            time.sleep(seconds)
+            if done is not None:
+                done(name)
+
+    return warm
+
+
+@pytest.mark.parametrize(("seconds", "announced"), [(0.0, False), (0.6, True)])
+def test_preparing_kernels_says_so_only_when_it_takes_long(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    seconds: float,
+    announced: bool,
+) -> None:
+    import wingfield.sim.compilation
+    from wingfield.commands import common
+
+    monkeypatch.setattr(common, "ANNOUNCE_AFTER_S", 0.2)
+    monkeypatch.setattr(wingfield.sim.compilation, "warm", _slow_warm(seconds))
+    common.prepare_kernels(("step", "field"))
+    error = capsys.readouterr().err
+    assert ("compiling kernels, first run only" in error) is announced
+    assert ("2/2" in error) is announced  # the progress bar counted both families

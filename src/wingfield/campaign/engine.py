@@ -11,10 +11,9 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from importlib import import_module
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ from wingfield.campaign.results import completed_batches, prepare_folder, read_r
 from wingfield.campaign.runs import run_batch
 from wingfield.campaign.spec import CampaignSpec
 from wingfield.campaign.summary import summarize
+from wingfield.sim.compilation import worker_pool
 
 __all__ = ["CampaignOutcome", "ProgressCallback", "default_workers", "run_campaign"]
 
@@ -67,17 +67,9 @@ def _in_process(spec: CampaignSpec, pending: list[int]) -> Iterator[tuple[int, C
         yield index, run_batch(spec, index)
 
 
-def _one_thread_each() -> None:
-    """In a worker process: the compiled engine on one thread (the workers share the
-    cores; the batches' results do not depend on the threads)."""
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-
-
 def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tuple[int, Columns]]:
     # a bounded number of batches in flight keeps memory flat for huge campaigns
-    with ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=_one_thread_each
-    ) as pool:
+    with worker_pool(workers) as pool:
         queue = iter(pending)
         running: dict[Future[Columns], int] = {}
 

@@ -38,8 +38,9 @@ __all__ = [
 
 #: Exit code for bad input.
 EXIT_BAD_INPUT = 2
-#: How long compiling (rather than loading from the cache) may take before it is announced.
-ANNOUNCE_AFTER_S = 1.0
+#: How long preparing the kernels may take before it is announced as compiling: loading
+#: the cached step takes about 1.5 s (more under load), compiling it half a minute or more.
+ANNOUNCE_AFTER_S = 5.0
 
 
 class InputError(Exception):

@@ -6,7 +6,7 @@ import argparse
 import os
 from typing import Any
 
-from wingfield.commands.common import elapsed_reporter, worker_count
+from wingfield.commands.common import elapsed_reporter, prepare_kernels, worker_count
 
 __all__ = ["add_parser"]
 
@@ -19,7 +19,9 @@ def add_parser(commands: Any) -> None:
         description="Fly the built-in scenarios with the default law and the variants that "
         "settle the paper's ambiguities (force form, attraction, Gamma, tie-break, circular "
         "contours, classic APF, jitter suppression, gain sensitivity), write the figures "
-        "fig1a ... fig6b and reproduction.md into DIR.",
+        "fig1a ... fig6b and reproduction.md into DIR. Flights run on the compiled engine "
+        "where it has their law (equal to the numpy engine to rounding), so the first run "
+        "compiles the kernels.",
     )
     parser.add_argument(
         "--out", default="reproduction", metavar="DIR", help="output folder (default reproduction)"
@@ -37,6 +39,7 @@ def add_parser(commands: Any) -> None:
 def _run(arguments: argparse.Namespace) -> int:
     from wingfield.reports.reproduction import reproduce
 
+    prepare_kernels(("step",))
     result = reproduce(arguments.out, workers=arguments.workers, progress=elapsed_reporter())
     for path in result.figures:
         print(f"wrote {path}")

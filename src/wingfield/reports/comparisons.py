@@ -8,13 +8,16 @@ functions here take :class:`~wingfield.sim.Scenario` objects (reading files is t
 layers' job), fly them, and return :class:`Flight` summaries of the metrics that the
 report's tables print. Flights are independent, so :func:`fly_all` can spread them over
 worker processes; the results do not depend on the number of workers.
+
+Each flight runs on the compiled engine when it has the flight's law and vehicle model
+(it agrees with the numpy engine to rounding, and a report flies dozens of variants), and
+on the numpy engine otherwise (:func:`engine_for`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -22,10 +25,13 @@ import numpy as np
 from wingfield.fields.cauchy import DEFAULT_GAMMA, ellipse_force
 from wingfield.metrics import ScenarioMetrics, scenario_metrics
 from wingfield.sim import Scenario, Trajectory, simulate
+from wingfield.sim.compilation import worker_pool
+from wingfield.sim.world import World
 
 __all__ = [
     "Flight",
     "Variant",
+    "engine_for",
     "fleet_reversals_per_min",
     "fly",
     "fly_all",
@@ -130,8 +136,15 @@ def summarise(
     )
 
 
+def engine_for(scenario: Scenario) -> str:
+    """``"compiled"`` when the compiled engine can fly ``scenario``, else ``"numpy"``."""
+    from wingfield.sim.compiled import unsupported
+
+    return "numpy" if unsupported(World.from_scenario(scenario)) else "compiled"
+
+
 def fly(scenario: Scenario, variant: Variant = ("default", {})) -> tuple[Flight, Trajectory]:
-    """Fly one scenario under one variant.
+    """Fly one scenario under one variant, on the engine of :func:`engine_for`.
 
     Parameters
     ----------
@@ -146,7 +159,7 @@ def fly(scenario: Scenario, variant: Variant = ("default", {})) -> tuple[Flight,
     """
     label, changes = variant
     flown = with_guidance(scenario, changes) if changes else scenario
-    trajectory = simulate(flown)
+    trajectory = simulate(flown, engine=engine_for(flown))
     return summarise(flown, label, scenario_metrics(trajectory), trajectory), trajectory
 
 
@@ -172,7 +185,7 @@ def fly_all(jobs: Sequence[tuple[Scenario, Variant]], *, workers: int = 1) -> li
         raise ValueError(f"workers must be at least 1, got {workers!r}")
     if workers == 1 or len(jobs) < 2:
         return [_fly_summary(job) for job in jobs]
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+    with worker_pool(min(workers, len(jobs))) as pool:
         return list(pool.map(_fly_summary, jobs, chunksize=1))
 
 

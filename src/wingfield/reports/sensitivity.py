@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -51,6 +50,7 @@ from wingfield.fields.cauchy import DEFAULT_K_REP0
 from wingfield.geometry import FloatArray
 from wingfield.guidance.protocol import GuidanceLaw
 from wingfield.guidance.registry import build_law, law_values, with_changes
+from wingfield.sim.compilation import worker_pool
 from wingfield.sim.scenario import AgentSpec, ObstacleSpec, Scenario
 from wingfield.sim.world import World
 
@@ -456,7 +456,7 @@ def sensitivity_grid(
     if workers == 1 or len(tasks) == 1:
         rows = [_fly_row(task) for task in tasks]
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+        with worker_pool(min(workers, len(tasks))) as pool:
             rows = list(pool.map(_fly_row, tasks))
     reached = np.stack([row[0] for row in rows])
     ratio = np.stack([row[1] for row in rows])

@@ -14,18 +14,22 @@ of each family compiles, or loads from the cache, exactly what the real calls ru
 
 :func:`warm` runs them here; the command line shows its progress
 (:mod:`wingfield.commands.common`) and the test suite runs them in two processes at once.
-Nothing here prints.
+:func:`worker_pool` gives the processes that fly on either engine in parallel. Nothing
+here prints.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 
 import numpy as np
 
 from wingfield.sim.world import World
 
-__all__ = ["FAMILIES", "warm"]
+__all__ = ["FAMILIES", "warm", "worker_pool"]
 
 
 def _step() -> None:
@@ -117,3 +121,19 @@ def warm(
         FAMILIES[family]()
         if done is not None:
             done(family)
+
+
+def _one_thread_each() -> None:
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes to fly in, on either engine.
+
+    The processes are spawned, not forked (forking a process whose compiled kernels have
+    started their threads is unsafe), and each runs the compiled kernels on one thread:
+    the workers share the cores, and no result depends on the threads.
+    """
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("spawn"), initializer=_one_thread_each
+    )
