@@ -56,7 +56,7 @@ def autopilot_record(autopilot: HeadingAutopilot, dt: float) -> Record:
     return result
 
 
-@kernel()
+@kernel(inline=True)
 def bank_command(
     command: tuple[float, float],
     course: float,

@@ -181,7 +181,7 @@ def pair_parameters(law: Record) -> PairParameters:
     )
 
 
-@kernel()
+@kernel(inline=True)
 def attraction_force(
     own: Motion, goal_x: float, goal_y: float, law: Record
 ) -> tuple[float, float]:
@@ -263,7 +263,7 @@ def obstacle_repulsion(
     return push_x, push_y
 
 
-@kernel()
+@kernel(inline=True)
 def guidance_command(
     force: tuple[float, float],
     attraction: tuple[float, float],

@@ -151,7 +151,7 @@ def advance_agent(agent: int, vehicles: VehicleArrays, command: float, frame: Ai
     vehicles.velocity[agent, 1] = speed * math.sin(vehicles.course[agent])
 
 
-@kernel()
+@kernel(inline=True)
 def advance_block(
     block: tuple[int, int],
     vehicles: VehicleArrays,
@@ -166,6 +166,9 @@ def advance_block(
     ``goals``: every UAV's goal ``(U, 2)`` and goal radius ``(U,)`` [m]; ``arrivals``:
     which UAVs move ``(U,)``, and the outputs, which arrived ``(U,)`` and where in the
     step (the fraction, ``(U,)``).
+
+    Inlined into the step's block loop: compiled as a function of its own, its sub-step
+    loop over the turning UAVs ran scalar, about twice as slow in a step.
     """
     first, last = block
     goal, goal_radius = goals
