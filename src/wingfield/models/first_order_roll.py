@@ -25,13 +25,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-from numpy.typing import ArrayLike
-
-from wingfield.geometry import GRAVITY, wrap_angle
+from wingfield.geometry import GRAVITY, FloatArray
 from wingfield.models.autopilot import HeadingAutopilot
-from wingfield.models.fixed_wing import BankToTurnModel, check_gravity, substeps, turn_substep
-from wingfield.models.protocol import FixedWingState
+from wingfield.models.fixed_wing import BankToTurnModel, RollResponse, check_gravity
 from wingfield.validation import check_fields, quantity
 
 __all__ = ["FirstOrderRoll"]
@@ -67,36 +63,16 @@ class FirstOrderRoll(BankToTurnModel):
         """``"first-order-roll"``."""
         return "first-order-roll"
 
-    def integrate(
-        self, state: FixedWingState, bank_command: ArrayLike, dt: float
-    ) -> FixedWingState:
-        """Advance the UAVs by ``dt`` [s] with ``bank_command`` [rad] held (zero-order hold).
-
-        Returns a new state (the input is not modified) whose ``bank_command`` is the one
-        held.
-        """
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt must be positive and finite, got {dt!r}")
-        count, substep = substeps(dt, self.max_substep)
+    def roll_response(self, substep: float) -> RollResponse:
+        """The first-order lag over one sub-step, exactly; the roll rate is the bank's
+        derivative at the sub-step's end."""
         decay = math.exp(-substep / self.roll_time_constant)
-        command = np.asarray(bank_command, dtype=np.float64)
-        turn_rate_scale = self.gravity / state.airspeed
-        position = state.position.copy()
-        course = state.course
-        bank = state.bank
-        tan_bank = np.tan(bank)
-        for _ in range(count):
-            bank = command + (bank - command) * decay
-            new_tan_bank = np.tan(bank)
-            course = turn_substep(
-                position,
-                course,
-                state.airspeed,
-                (tan_bank, new_tan_bank),
-                turn_rate_scale,
-                substep,
-            )
-            tan_bank = new_tan_bank
-        roll_rate = (command - bank) / self.roll_time_constant
-        held = np.broadcast_to(command, np.shape(bank)).copy()
-        return FixedWingState(position, wrap_angle(course), bank, roll_rate, state.airspeed, held)
+        tau = self.roll_time_constant
+
+        def advance(
+            bank: FloatArray, roll_rate: FloatArray, command: FloatArray
+        ) -> tuple[FloatArray, FloatArray]:
+            new_bank = command + (bank - command) * decay
+            return new_bank, (command - new_bank) / tau
+
+        return advance

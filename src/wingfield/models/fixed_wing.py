@@ -27,6 +27,7 @@ Positive bank turns counter-clockwise (``psi`` grows), as ``psi' = (g/V) tan(phi
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -40,9 +41,13 @@ from wingfield.models.autopilot import HeadingAutopilot
 from wingfield.models.protocol import FixedWingState
 from wingfield.validation import check_fields, quantity
 
+#: A roll response over one sub-step: ``(bank, roll_rate, command) -> (bank, roll_rate)``.
+RollResponse = Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
+
 __all__ = [
     "BankToTurnModel",
     "CoordinatedTurn",
+    "RollResponse",
     "check_gravity",
     "level_flight",
     "roll_transition",
@@ -149,12 +154,16 @@ class BankToTurnModel:
     (attribute ``autopilot``) whose bank command it holds over each step, gravity
     (attribute ``gravity``), and wings-level trimmed flight at the start.
 
-    A model built on it defines its ``name`` and ``integrate(state, bank_command, dt)``:
-    how the UAV moves over ``dt`` with a bank command held.
+    A model built on it defines its ``name``, its longest sub-step (attribute
+    ``max_substep``) and ``roll_response(substep)``: how the bank and the roll rate follow
+    a command held over one sub-step. :meth:`integrate` does the rest, the same for every
+    such model: the turn rate ``(g / V) tan(phi)`` and the position, sub-step by sub-step
+    (:func:`turn_substep`).
     """
 
     autopilot: HeadingAutopilot
     gravity: float
+    max_substep: float
 
     @property
     def max_bank(self) -> float:
@@ -184,11 +193,44 @@ class BankToTurnModel:
         )
         return self.integrate(state, bank_command, dt)
 
+    def roll_response(self, substep: float) -> RollResponse:
+        """``(bank, roll_rate, command) -> (bank, roll_rate)`` one sub-step of ``substep``
+        [s] later, the command held [rad, rad/s]."""
+        raise NotImplementedError  # pragma: no cover - each model defines it
+
     def integrate(
         self, state: FixedWingState, bank_command: ArrayLike, dt: float
     ) -> FixedWingState:
-        """The state ``dt`` [s] later with ``bank_command`` [rad] held."""
-        raise NotImplementedError  # pragma: no cover - each model defines it
+        """Advance the UAVs by ``dt`` [s] with ``bank_command`` [rad] held (zero-order hold).
+
+        Returns a new state (the input is not modified) whose ``bank_command`` is the one
+        held.
+        """
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        count, substep = substeps(dt, self.max_substep)
+        roll = self.roll_response(substep)
+        command = np.asarray(bank_command, dtype=np.float64)
+        turn_rate_scale = self.gravity / state.airspeed
+        position = state.position.copy()
+        course = state.course
+        bank = state.bank
+        roll_rate = state.roll_rate
+        tan_bank = np.tan(bank)
+        for _ in range(count):
+            bank, roll_rate = roll(bank, roll_rate, command)
+            new_tan_bank = np.tan(bank)
+            course = turn_substep(
+                position,
+                course,
+                state.airspeed,
+                (tan_bank, new_tan_bank),
+                turn_rate_scale,
+                substep,
+            )
+            tan_bank = new_tan_bank
+        held = np.broadcast_to(command, np.shape(bank)).copy()
+        return FixedWingState(position, wrap_angle(course), bank, roll_rate, state.airspeed, held)
 
 
 def check_gravity(gravity: float) -> None:
@@ -230,39 +272,16 @@ class CoordinatedTurn(BankToTurnModel):
         """``"kinematic"``."""
         return "kinematic"
 
-    def integrate(
-        self, state: FixedWingState, bank_command: ArrayLike, dt: float
-    ) -> FixedWingState:
-        """Advance the UAVs by ``dt`` [s] with ``bank_command`` [rad] held (zero-order hold).
-
-        Returns a new state (the input is not modified) whose ``bank_command`` is the one
-        held.
-        """
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt must be positive and finite, got {dt!r}")
-        count, substep = substeps(dt, self.max_substep)
+    def roll_response(self, substep: float) -> RollResponse:
+        """MATLAB's second-order roll loop over one sub-step, exactly (its transition
+        matrix, :func:`roll_transition`)."""
         m00, m01, m10, m11 = _transition(self.roll_stiffness, self.roll_damping, substep)
-        command = np.asarray(bank_command, dtype=np.float64)
-        turn_rate_scale = self.gravity / state.airspeed
-        position = state.position.copy()
-        course = state.course
-        bank = state.bank
-        roll_rate = state.roll_rate
-        tan_bank = np.tan(bank)
-        for _ in range(count):
+
+        def advance(
+            bank: FloatArray, roll_rate: FloatArray, command: FloatArray
+        ) -> tuple[FloatArray, FloatArray]:
             error = bank - command
             new_error = m00 * error + m01 * roll_rate
-            roll_rate = m10 * error + m11 * roll_rate
-            bank = command + new_error
-            new_tan_bank = np.tan(bank)
-            course = turn_substep(
-                position,
-                course,
-                state.airspeed,
-                (tan_bank, new_tan_bank),
-                turn_rate_scale,
-                substep,
-            )
-            tan_bank = new_tan_bank
-        held = np.broadcast_to(command, np.shape(bank)).copy()
-        return FixedWingState(position, wrap_angle(course), bank, roll_rate, state.airspeed, held)
+            return command + new_error, m10 * error + m11 * roll_rate
+
+        return advance
