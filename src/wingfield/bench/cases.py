@@ -358,7 +358,7 @@ def traffic(n_agents: int, engine: str = "kernel", quick: bool = False) -> list[
     start = time.perf_counter()
     while flown.steps_done < limit and flown.active.any():
         agent_steps += int(flown.active.sum())
-        flown.step()
+        flown.advance(1)  # step() would also copy out the step's record
     flown.finish()
     seconds = time.perf_counter() - start
     return [
