@@ -11,7 +11,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from wingfield.geometry import GRAVITY
+from wingfield.geometry import GRAVITY, REVERSAL_TIE
 from wingfield.guidance import Observation, build_law
 from wingfield.models import CoordinatedTurn, HeadingAutopilot, level_flight
 from wingfield.validation import FieldError
@@ -178,14 +178,16 @@ def test_authority_scales_the_heading_error_with_jitter_suppression_only() -> No
     st.floats(5.0, 40.0),
     st.floats(0.0, 1.0),
 )
-# an error of pi less an ulp: once wrapped to -pi by rounding (the bank flipped sign)
+# an error of pi less an ulp (within the reversal tie: a right turn) and one just outside
+# the tie (a left turn)
 @example(0.0, -3.1415926535897927, 5.0, 0.0)
+@example(0.0, -math.pi + 2.0 * REVERSAL_TIE, 5.0, 0.0)
 def test_without_jitter_suppression_the_bank_command_is_the_paper_law(
     course_cmd: float, course: float, speed: float, authority: float
 ) -> None:
     error = math.remainder(course_cmd - course, 2.0 * math.pi)
-    if error >= math.pi:
-        error -= 2.0 * math.pi  # half a turn is resolved as a right turn (wrap_angle)
+    if abs(error) > math.pi - REVERSAL_TIE:
+        error = -math.pi  # half a turn, to within the tie, is resolved as a right turn
     expected = max(-PAPER.max_bank, min(PAPER.max_bank, math.atan(speed * 0.8 * error / 9.80665)))
     command = PAPER.bank_command(course_cmd, course, speed, authority=authority)
     assert float(command) == pytest.approx(expected, abs=1e-12)

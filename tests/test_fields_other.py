@@ -1,5 +1,5 @@
-"""Tests of the attractive fields, Khatib's baseline, the path-following vector fields and
-``wingfield.geometry.wrap_angle``."""
+"""Tests of the attractive fields, Khatib's baseline, the path-following vector fields,
+``wingfield.geometry.wrap_angle`` and ``wingfield.geometry.turn_error``."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from wingfield.fields import (
     straight_line_course,
 )
 from wingfield.fields.vector_field import DEFAULT_COURSE_AT_INFINITY, cross_track_error
-from wingfield.geometry import wrap_angle
+from wingfield.geometry import REVERSAL_TIE, turn_error, wrap_angle
 
 EXAMPLES = settings(max_examples=200, deadline=None)
 _coordinate = st.floats(-1e4, 1e4, allow_subnormal=False)
@@ -501,3 +501,48 @@ def test_wrap_angle_keeps_array_shape():
     assert np.all((wrapped >= -np.pi) & (wrapped < np.pi))
     np.testing.assert_allclose(np.cos(wrapped), np.cos(angles), atol=1e-13)
     np.testing.assert_allclose(np.sin(wrapped), np.sin(angles), atol=1e-13)
+
+
+# --------------------------------------------------------------------- turn_error
+@pytest.mark.parametrize(
+    ("command", "course", "expected"),
+    [
+        (0.5, 0.25, 0.25),
+        (-3.0, 3.0, 2.0 * math.pi - 6.0),
+        (math.pi, 0.0, -math.pi),
+        (math.pi - 1e-12, 0.0, -math.pi),
+        (-math.pi + 1e-12, 0.0, -math.pi),
+        (0.0, math.pi - 2e-15, -math.pi),
+        (math.pi - 1e-6, 0.0, math.pi - 1e-6),
+        (-math.pi + 1e-6, 0.0, -math.pi + 1e-6),
+    ],
+)
+def test_turn_error_wraps_and_resolves_a_reversal_as_a_right_turn(command, course, expected):
+    assert float(turn_error(command, course)) == pytest.approx(expected, abs=1e-15)
+
+
+def test_turn_error_resolves_mirror_image_reversals_alike():
+    # two UAVs flying at each other, each commanded straight back, with the rounding of
+    # their commands on opposite sides of half a turn: both turn right
+    course = np.array([math.pi / 4.0, -3.0 * math.pi / 4.0])
+    command = np.array([-2.3561944901923426, 0.7853981633974444])
+    errors = wrap_angle(command - course)
+    assert errors[0] < 0.0 < errors[1]
+    np.testing.assert_array_equal(turn_error(command, course), [-math.pi, -math.pi])
+
+
+def test_turn_error_equals_the_compiled_turn_error_bit_for_bit():
+    arithmetic = pytest.importorskip("wingfield.kernels.arithmetic")
+    numba = pytest.importorskip("numba")
+    error_one = numba.njit(lambda command, course: arithmetic.turn_error_scalar(command, course))
+    rng = np.random.default_rng(13)
+    commands = np.concatenate(
+        [
+            rng.uniform(-10.0, 10.0, 2000),
+            math.pi + rng.uniform(-3.0, 3.0, 200) * REVERSAL_TIE,
+            -math.pi + rng.uniform(-3.0, 3.0, 200) * REVERSAL_TIE,
+        ]
+    )
+    courses = np.concatenate([rng.uniform(-math.pi, math.pi, 2000), np.zeros(400)])
+    compiled = np.array([error_one(a, b) for a, b in zip(commands, courses, strict=True)])
+    np.testing.assert_array_equal(turn_error(commands, courses), compiled)

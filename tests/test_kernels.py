@@ -1154,6 +1154,15 @@ def test_compiled_simulation_equals_the_numpy_engine_on_built_in_scenarios(name:
     _assert_same_flight(load_scenario(name, ["duration_s=40"]))
 
 
+def test_mirror_image_uavs_reversing_into_each_other_fly_alike_on_both_engines() -> None:
+    # the paper's printed law flies the four crossing UAVs into each other; two of them
+    # are then commanded straight back within rounding of half a turn, on opposite sides
+    # of it on each engine: both engines turn them the same way, the whole flight through
+    expected = _assert_same_flight(load_scenario("four-uav-crossing", ["guidance.form=paper"]))
+    reversing = np.flatnonzero(np.abs(np.diff(np.sign(expected.bank[:, 0]))) > 0)[0] + 1
+    assert expected.bank[reversing, 0] == pytest.approx(expected.bank[reversing, 2])
+
+
 def test_a_short_scenario_whose_uavs_all_arrive_ends_alike_on_both_engines() -> None:
     scenario = load_scenario("head-on-uavs")
     expected = _assert_same_flight(scenario)

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "GRAVITY",
+    "REVERSAL_TIE",
     "BoolArray",
     "FloatArray",
     "as_vectors",
@@ -21,6 +22,7 @@ __all__ = [
     "entry_fraction",
     "norm",
     "stack",
+    "turn_error",
     "wrap_angle",
 ]
 
@@ -29,6 +31,11 @@ BoolArray = NDArray[np.bool_]
 
 #: Standard gravity [m/s^2].
 GRAVITY = 9.80665
+
+#: A heading error within this of half a turn is a reversal, resolved as a right turn
+#: [rad]: far above the rounding of a course command (about 1e-14 rad), far below any
+#: physical heading, so that rounding never chooses the side of a turn.
+REVERSAL_TIE = 1e-9
 
 
 def as_vectors(value: ArrayLike, name: str) -> FloatArray:
@@ -92,6 +99,37 @@ def wrap_angle(angle: ArrayLike) -> FloatArray:
     near = (np.abs(angle) < 3.0 * np.pi) & (shifted >= -np.pi) & (shifted < np.pi)
     wrapped = np.where(near, shifted, wrapped)
     result: FloatArray = np.where(inside, angle, wrapped)
+    return result
+
+
+def turn_error(course_command: ArrayLike, course: ArrayLike) -> FloatArray:
+    """The heading error to turn through: the command less the course, wrapped.
+
+    Parameters
+    ----------
+    course_command, course : array_like
+        [rad], broadcastable shapes.
+
+    Returns
+    -------
+    ndarray
+        ``wrap_angle(course_command - course)`` in [-pi, pi) [rad], except that an error
+        within :data:`REVERSAL_TIE` of half a turn (on either side) is exactly ``-pi``: a
+        command straight behind the UAV is a right turn, however the rounding of the
+        command falls. Two UAVs of a symmetric encounter that both reverse then turn the
+        same way, and every engine turns them alike.
+
+    Examples
+    --------
+    >>> float(turn_error(np.pi - 1e-12, 0.0))
+    -3.141592653589793
+    >>> float(turn_error(0.5, 0.25))
+    0.25
+    """
+    error = wrap_angle(
+        np.asarray(course_command, dtype=np.float64) - np.asarray(course, dtype=np.float64)
+    )
+    result: FloatArray = np.where(np.abs(error) > np.pi - REVERSAL_TIE, -np.pi, error)
     return result
 
 

@@ -25,6 +25,8 @@ from llvmlite import ir
 from numba import njit, types
 from numba.core.extending import intrinsic
 
+from wingfield.geometry import REVERSAL_TIE
+
 __all__ = [
     "FASTMATH",
     "LARGEST",
@@ -40,6 +42,7 @@ __all__ = [
     "multiply_add",
     "sign",
     "small_sin_cos_sinc",
+    "turn_error_scalar",
     "vector_length",
     "wrap_scalar",
 ]
@@ -187,6 +190,13 @@ def wrap_scalar(angle: float) -> float:
     if wrapped >= math.pi:
         wrapped -= _TWO_PI
     return wrapped
+
+
+@kernel(inline=True)
+def turn_error_scalar(course_command: float, course: float) -> float:
+    """:func:`wingfield.geometry.turn_error` for one UAV [rad], bit for bit."""
+    error = wrap_scalar(course_command - course)
+    return -math.pi if abs(error) > math.pi - REVERSAL_TIE else error
 
 
 @kernel(inline=True)

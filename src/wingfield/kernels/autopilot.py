@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from wingfield.kernels.arithmetic import Record, kernel, sign, wrap_scalar
+from wingfield.kernels.arithmetic import Record, kernel, sign, turn_error_scalar, wrap_scalar
 from wingfield.models.autopilot import HeadingAutopilot
 
 __all__ = ["AUTOPILOT", "autopilot_record", "bank_command"]
@@ -80,7 +80,7 @@ def bank_command(
         [m/s^2]
     """
     course_command, authority = command
-    error = wrap_scalar(course_command - course)
+    error = turn_error_scalar(course_command, course)
     magnitude = abs(error)
     effective = sign(error) * max(magnitude - autopilot.course_dead_zone, 0.0)
     if autopilot.follows_authority:

@@ -55,8 +55,9 @@ can follow. The last command, which the hysteresis and the lag read, is part of 
 vehicle's state (``bank_command``).
 
 Signs: course is measured from east, counter-clockwise, and ``psi' = (g/V) tan(phi)``, so
-a positive bank turns the UAV counter-clockwise (to its left). A heading error of exactly
-half a turn wraps to ``-pi``: a right turn.
+a positive bank turns the UAV counter-clockwise (to its left). A heading error of half a
+turn (within :data:`~wingfield.geometry.REVERSAL_TIE`, so that rounding never picks the
+side) is ``-pi``: a right turn.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wingfield.geometry import GRAVITY, FloatArray, wrap_angle
+from wingfield.geometry import GRAVITY, FloatArray, turn_error, wrap_angle
 from wingfield.validation import FieldError, Interval, check_fields, flag, quantity
 
 __all__ = ["HeadingAutopilot"]
@@ -199,9 +200,7 @@ class HeadingAutopilot:
         >>> float(shaped.bank_command(np.radians(3.0), 0.0, 15.0))
         0.0
         """
-        error = wrap_angle(
-            np.asarray(course_cmd, dtype=np.float64) - np.asarray(course, dtype=np.float64)
-        )
+        error = turn_error(course_cmd, course)
         speed = np.asarray(airspeed, dtype=np.float64)
         if not self.jitter_suppression:
             bank = np.arctan(speed * self.heading_gain * error / gravity)
