@@ -926,18 +926,13 @@ def test_a_steeply_banking_uav_flies_the_library_trigonometry_as_the_numpy_engin
 # ------------------------------------------------------------------------- onboard call
 
 
-def _onboard_case(
-    stage: str, dt: float
-) -> tuple[PotentialFieldLaw, HeadingAutopilot, tuple[Any, Any], float]:
+def _onboard_case(stage: str, dt: float) -> tuple[PotentialFieldLaw, HeadingAutopilot, Any, float]:
     agent = AgentSpec(id="a", start=(0.0, 0.0), goal=(1.0, 0.0))
     agent = agent.with_guidance(WITHOUT_EACH_STAGE.get(stage, {}))
     law = agent.guidance
     model = agent.vehicle
     autopilot = model.autopilot  # type: ignore[attr-defined]
-    records = (
-        kernel_law.law_record(law, dt),
-        kernel_autopilot.autopilot_record(autopilot, dt),
-    )
+    records = kernel_onboard.onboard_records(law, autopilot, dt)
     return law, autopilot, records, model.gravity  # type: ignore[attr-defined]
 
 
@@ -982,7 +977,7 @@ def test_onboard_command_equals_the_numpy_law_and_autopilot(
     velocities = rng.normal(0.0, 5.0, (200, 2))
     radii = rng.uniform(10.0, 80.0, 200)
     law, autopilot, records, gravity = _onboard_case(stage, dt)
-    bodies = kernel_onboard.bodies_of(obstacles, velocities, radii)
+    bodies = (obstacles, velocities, radii)
     goal = np.array([2000.0, -300.0])
     for course in (-2.0, 0.3, 3.0):
         position = rng.uniform(-100.0, 100.0, 2)
@@ -990,17 +985,16 @@ def test_onboard_command_equals_the_numpy_law_and_autopilot(
             law, autopilot, (position, course, 15.0, goal), (obstacles, velocities, radii),
             remembered, dt,
         )  # fmt: skip
+        own = (*position, course, 15.0)
         got = kernel_onboard.onboard_command(
-            (*position, course, 15.0), tuple(goal), bodies, records,
-            kernel_onboard.OnboardMemory(*remembered), gravity,
-        )  # fmt: skip
-        assert isinstance(got, kernel_onboard.OnboardMemory)
-        np.testing.assert_allclose(tuple(got), expected, rtol=0.0, atol=1e-12)
+            own, tuple(goal), *bodies, records, remembered, gravity
+        )
+        assert len(got) == 3
+        np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-12)
         # a pure function of its arguments
         again = kernel_onboard.onboard_command(
-            (*position, course, 15.0), tuple(goal), bodies, records,
-            kernel_onboard.OnboardMemory(*remembered), gravity,
-        )  # fmt: skip
+            own, tuple(goal), *bodies, records, remembered, gravity
+        )
         assert again == got
 
 
@@ -1012,10 +1006,9 @@ def test_onboard_memory_carries_from_call_to_call_like_the_numpy_memory(stage: s
     obstacles = np.array([[120.0, 8.0], [200.0, -30.0]])
     velocities = np.array([[-10.0, 0.0], [0.0, 4.0]])
     radii = np.array([30.0, 45.0])
-    bodies = kernel_onboard.bodies_of(obstacles, velocities, radii)
     goal = np.array([3000.0, 0.0])
     numpy_memory = (math.nan, math.nan, math.nan)
-    memory = kernel_onboard.OnboardMemory()
+    memory = kernel_onboard.NO_MEMORY
     assert all(math.isnan(value) for value in memory)
     commands = []
     for step in range(6):
@@ -1026,10 +1019,11 @@ def test_onboard_memory_carries_from_call_to_call_like_the_numpy_memory(stage: s
             numpy_memory, dt,
         )  # fmt: skip
         memory = kernel_onboard.onboard_command(
-            (*position, course, 15.0), tuple(goal), bodies, records, memory, gravity
-        )
-        np.testing.assert_allclose(tuple(memory), numpy_memory, rtol=0.0, atol=1e-12)
-        commands.append(memory.bank_command)
+            (*position, course, 15.0), tuple(goal), obstacles, velocities, radii, records,
+            memory, gravity,
+        )  # fmt: skip
+        np.testing.assert_allclose(memory, numpy_memory, rtol=0.0, atol=1e-12)
+        commands.append(memory[0])
     assert len(set(commands)) > 1
 
 
@@ -1041,7 +1035,6 @@ def test_onboard_command_near_a_cancelling_body_weakens_the_turn_like_numpy() ->
     body = np.array([[100.0, 5.0]])
     still = np.zeros((1, 2))
     radius = np.array([30.0])
-    bodies = kernel_onboard.bodies_of(body, still, radius)
     goal = np.array([3000.0, 0.0])
     results = []
     for east, north in ((math.nan, math.nan), (0.0, 0.0)):
@@ -1049,41 +1042,35 @@ def test_onboard_command_near_a_cancelling_body_weakens_the_turn_like_numpy() ->
             law, autopilot, (np.zeros(2), 0.0, 15.0, goal), (body, still, radius),
             (math.nan, east, north), dt,
         )  # fmt: skip
-        got = kernel_onboard.onboard_command(
-            (0.0, 0.0, 0.0, 15.0), tuple(goal), bodies, records,
-            kernel_onboard.OnboardMemory(math.nan, east, north), gravity,
+        bank, _, _ = kernel_onboard.onboard_command(
+            (0.0, 0.0, 0.0, 15.0), tuple(goal), body, still, radius, records,
+            (math.nan, east, north), gravity,
         )  # fmt: skip
-        assert got.bank_command == pytest.approx(expected[0], abs=1e-12)
-        results.append(got.bank_command)
+        assert bank == pytest.approx(expected[0], abs=1e-12)
+        results.append(bank)
     assert 0.0 < abs(results[1]) < abs(results[0])
 
 
 def test_onboard_command_without_bodies_or_repulsion_flies_to_the_goal() -> None:
     dt = 0.05
-    nothing = kernel_onboard.bodies_of(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
-    body = kernel_onboard.bodies_of(np.array([[60.0, 2.0]]), np.zeros((1, 2)), np.array([30.0]))
+    nothing = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
+    body = (np.array([[60.0, 2.0]]), np.zeros((1, 2)), np.array([30.0]))
     own = (0.0, 0.0, 0.4, 15.0)
     goal = (900.0, 0.0)
     law, autopilot, records, gravity = _onboard_case("default", dt)
-    alone = kernel_onboard.onboard_command(
-        own, goal, nothing, records, kernel_onboard.OnboardMemory(), gravity
-    )
+    memory = kernel_onboard.NO_MEMORY
+    alone = kernel_onboard.onboard_command(own, goal, *nothing, records, memory, gravity)
     expected = _numpy_onboard(
-        law, autopilot, (np.zeros(2), 0.4, 15.0, np.array(goal)), (np.zeros((0, 2)),) * 2
-        + (np.zeros(0),), (math.nan,) * 3, dt,
-    )  # fmt: skip
-    np.testing.assert_allclose(tuple(alone), expected, rtol=0.0, atol=1e-12)
-    assert alone.bank_command < 0.0  # turns right, toward the goal
+        law, autopilot, (np.zeros(2), 0.4, 15.0, np.array(goal)), nothing, memory, dt
+    )
+    np.testing.assert_allclose(alone, expected, rtol=0.0, atol=1e-12)
+    assert alone[0] < 0.0  # turns right, toward the goal
     # the unmitigated law ignores the body; the Cauchy law does not
-    none_records = (kernel_law.law_record(build_law("none"), dt), records[1])
-    ignored = kernel_onboard.onboard_command(
-        own, goal, body, none_records, kernel_onboard.OnboardMemory(), gravity
-    )
-    assert tuple(ignored) == tuple(alone)
-    avoided = kernel_onboard.onboard_command(
-        own, goal, body, records, kernel_onboard.OnboardMemory(), gravity
-    )
-    assert avoided.bank_command != alone.bank_command
+    none_records = kernel_onboard.onboard_records(build_law("none"), autopilot, dt)
+    ignored = kernel_onboard.onboard_command(own, goal, *body, none_records, memory, gravity)
+    assert ignored == alone
+    avoided = kernel_onboard.onboard_command(own, goal, *body, records, memory, gravity)
+    assert avoided[0] != alone[0]
 
 
 # ------------------------------------------------------------------- the compiled engine

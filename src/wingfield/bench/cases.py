@@ -419,19 +419,19 @@ def latency(n_obstacles: int, engine: str, quick: bool = False) -> list[Record]:
     calls = 2000 if quick else 20000
     dt = 0.02  # the onboard rate: 50 Hz
     if engine == "kernel":
-        from wingfield.kernels.autopilot import autopilot_record
-        from wingfield.kernels.law import law_record
-        from wingfield.kernels.onboard import OnboardMemory, bodies_of, onboard_command
+        from wingfield.kernels.onboard import onboard_command, onboard_records
 
-        records = (law_record(law, dt), autopilot_record(autopilot, dt))
-        bodies = bodies_of(obstacle_position, obstacle_velocity, obstacle_radius)
+        records = onboard_records(law, autopilot, dt)
         own = (float(position[0]), float(position[1]), course, SPEED)
         target = (float(goal[0]), float(goal[1]))
         # the memory holds a previous command
-        memory = OnboardMemory(0.1)
+        memory = (0.1, math.nan, math.nan)
 
         def call() -> object:
-            return onboard_command(own, target, bodies, records, memory, 9.80665)
+            return onboard_command(
+                own, target, obstacle_position, obstacle_velocity, obstacle_radius, records,
+                memory, 9.80665,
+            )  # fmt: skip
 
         start = time.perf_counter()
         call()

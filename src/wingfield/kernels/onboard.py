@@ -4,51 +4,66 @@
 net force from every body it is given (the compiled law of
 :mod:`~wingfield.kernels.law`), the course command, its authority and the heading-to-bank
 autopilot (:mod:`~wingfield.kernels.autopilot`), without threads and without a world.
-It takes the compiled records (:func:`~wingfield.kernels.law.law_record`,
-:func:`~wingfield.kernels.autopilot.autopilot_record`) once, and the UAV's memory in and
-out, so that a companion computer can call it at its own rate.
+It takes the UAV's compiled law and autopilot as one record (:func:`onboard_records`,
+built once), and its memory in and out, so that a companion computer can call it at its
+own rate.
+
+Every argument is a plain tuple of floats or an array, so that numba's dispatcher types
+the call from its fast path: a call costs about as much as the arithmetic of a few
+dozen bodies, not the several microseconds that named tuples and bare records take.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from wingfield.geometry import FloatArray
-from wingfield.kernels.arithmetic import Record, kernel
-from wingfield.kernels.autopilot import bank_command
+from wingfield.guidance.protocol import GuidanceLaw
+from wingfield.kernels.arithmetic import RecordArray, kernel
+from wingfield.kernels.autopilot import AUTOPILOT, autopilot_record, bank_command
 from wingfield.kernels.law import (
+    LAW,
     Motion,
-    Obstacles,
     attraction_force,
     guidance_command,
+    law_record,
     obstacle_repulsion,
     pair_parameters,
 )
+from wingfield.models.autopilot import HeadingAutopilot
 
-__all__ = ["OnboardMemory", "onboard_command"]
+__all__ = ["NO_MEMORY", "ONBOARD", "onboard_command", "onboard_records"]
+
+#: The compiled law and autopilot of one UAV (see :func:`onboard_records`).
+ONBOARD = np.dtype([("law", LAW), ("autopilot", AUTOPILOT)], align=True)
+
+#: A UAV's memory before its first call: ``(bank_command, force_east, force_north)``, no
+#: command held and no low-passed force direction yet.
+NO_MEMORY = (math.nan, math.nan, math.nan)
 
 
-class OnboardMemory(NamedTuple):
-    """What one UAV's guidance remembers: the last bank command held [rad] and the
-    low-passed unit vector along its net force (NaN before the first call)."""
-
-    bank_command: float = math.nan
-    force_east: float = math.nan
-    force_north: float = math.nan
+def onboard_records(law: GuidanceLaw, autopilot: HeadingAutopilot, dt: float) -> RecordArray:
+    """The compiled law and autopilot of one UAV called every ``dt`` [s]: an array of one
+    :data:`ONBOARD` record, for :func:`onboard_command`."""
+    records = np.zeros(1, dtype=ONBOARD)
+    records[0]["law"] = law_record(law, dt)
+    records[0]["autopilot"] = autopilot_record(autopilot, dt)
+    return records
 
 
 @kernel()
 def onboard_command(
     own: tuple[float, float, float, float],
     goal: tuple[float, float],
-    bodies: Obstacles,
-    records: tuple[Record, Record],
-    memory: OnboardMemory,
+    body_position: FloatArray,
+    body_velocity: FloatArray,
+    body_radius: FloatArray,
+    records: RecordArray,
+    memory: tuple[float, float, float],
     gravity: float,
-) -> OnboardMemory:
+) -> tuple[float, float, float]:
     """One guidance call for one UAV: the bank command to hold and the new memory.
 
     Parameters
@@ -57,49 +72,43 @@ def onboard_command(
         The UAV's position east, north [m], course [rad] and airspeed [m/s].
     goal : (float, float)
         [m]
-    bodies : Obstacles
-        The bodies around it (``cutoff_squared`` inf: all count).
-    records : (record, record)
-        Its compiled law and autopilot.
-    memory : OnboardMemory
-        From the last call (the default: none yet).
+    body_position, body_velocity : ndarray, shape (M, 2)
+        The bodies around it [m], [m/s]; every one counts.
+    body_radius : ndarray, shape (M,)
+        Their protected radii [m].
+    records : ndarray of :data:`ONBOARD`, shape (1,)
+        Its compiled law and autopilot (:func:`onboard_records`).
+    memory : (float, float, float)
+        ``(bank_command, force_east, force_north)`` from the last call (the bank command
+        held [rad] and the low-passed unit vector along the net force), or
+        :data:`NO_MEMORY`.
     gravity : float
         [m/s^2]
 
     Returns
     -------
-    OnboardMemory
-        Holding the new bank command [rad], to send now and to pass to the next call.
+    (float, float, float)
+        The new memory: the bank command [rad] to send now, first, and the force
+        direction; pass it whole to the next call.
     """
-    law, autopilot = records
+    law = records[0].law
+    autopilot = records[0].autopilot
     x, y, course, airspeed = own
     motion = Motion(x, y, airspeed * math.cos(course), airspeed * math.sin(course))
     pull_x, pull_y = attraction_force(motion, goal[0], goal[1], law)
     force_x = pull_x
     force_y = pull_y
-    if law.repel:
+    count = body_radius.shape[0]
+    if law.repel and count > 0:
         push_x, push_y = obstacle_repulsion(
-            motion, 0, bodies.radius.shape[0], bodies.position, bodies.velocity,
-            bodies.radius, bodies.cutoff_squared, pair_parameters(law),
+            motion, 0, count, body_position, body_velocity, body_radius,
+            np.full(count, np.inf), pair_parameters(law),
         )  # fmt: skip
         force_x = pull_x + push_x
         force_y = pull_y + push_y
+    held, east_before, north_before = memory
     course_command, authority, east, north = guidance_command(
-        (force_x, force_y), (pull_x, pull_y), motion, law, (memory.force_east, memory.force_north)
+        (force_x, force_y), (pull_x, pull_y), motion, law, (east_before, north_before)
     )
-    bank = bank_command(
-        (course_command, authority), course, airspeed, autopilot, memory.bank_command, gravity
-    )
-    return OnboardMemory(bank, east, north)
-
-
-def bodies_of(position: FloatArray, velocity: FloatArray, radius: FloatArray) -> Obstacles:
-    """Bodies for :func:`onboard_command` from positions ``(M, 2)`` [m], velocities
-    ``(M, 2)`` [m/s] and protected radii ``(M,)`` [m]."""
-    count = np.shape(radius)[0]
-    return Obstacles(
-        np.ascontiguousarray(position, dtype=np.float64),
-        np.ascontiguousarray(velocity, dtype=np.float64),
-        np.ascontiguousarray(radius, dtype=np.float64),
-        np.full(count, np.inf),
-    )
+    bank = bank_command((course_command, authority), course, airspeed, autopilot, held, gravity)
+    return float(bank), east, north

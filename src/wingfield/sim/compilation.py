@@ -61,14 +61,14 @@ def _step() -> None:
 
 def _onboard() -> None:
     from wingfield.guidance.registry import build_law
-    from wingfield.kernels.autopilot import autopilot_record
-    from wingfield.kernels.law import law_record
-    from wingfield.kernels.onboard import OnboardMemory, bodies_of, onboard_command
+    from wingfield.kernels.onboard import NO_MEMORY, onboard_command, onboard_records
     from wingfield.models.autopilot import HeadingAutopilot
 
-    records = (law_record(build_law(), 0.02), autopilot_record(HeadingAutopilot(), 0.02))
-    bodies = bodies_of(np.array([[100.0, 0.0]]), np.array([[0.0, 5.0]]), np.array([30.0]))
-    onboard_command((0.0, 0.0, 0.1, 15.0), (900.0, 0.0), bodies, records, OnboardMemory(), 9.80665)
+    records = onboard_records(build_law(), HeadingAutopilot(), 0.02)
+    onboard_command(
+        (0.0, 0.0, 0.1, 15.0), (900.0, 0.0), np.array([[100.0, 0.0]]), np.array([[0.0, 5.0]]),
+        np.array([30.0]), records, NO_MEMORY, 9.80665,
+    )  # fmt: skip
 
 
 def _field() -> None:
