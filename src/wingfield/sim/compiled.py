@@ -468,7 +468,11 @@ class CompiledFlight:
         if wanted is None and self._status.active.shape[0] < PARALLEL_FROM:
             wanted = 1
         if wanted is not None:
-            numba.set_num_threads(min(wanted, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+            wanted = min(wanted, numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        # setting the thread count costs microseconds a call: only when it changes
+        switch = wanted is not None and wanted != threads
+        if wanted is not None and switch:
+            numba.set_num_threads(wanted)
         try:
             reached, self._search = fly_steps(
                 (self.steps_done, steps),
@@ -480,7 +484,8 @@ class CompiledFlight:
                 check,
             )
         finally:
-            numba.set_num_threads(threads)
+            if switch:
+                numba.set_num_threads(threads)
         if check.enabled:
             self._collect(check.previous_active)
         flown = int(reached) - self.steps_done
