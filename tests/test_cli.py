@@ -49,7 +49,25 @@ AGENT_KEYS = {
     "bank_reversals_per_min",
     "rms_roll_rate_deg_s",
 }
-PAIR_KEYS = {"ids", "min_distance_m", "time_of_min_distance_s", "protected_radius_m", "violated"}
+PAIR_KEYS = {
+    "ids",
+    "min_distance_m",
+    "time_of_min_distance_s",
+    "protected_radius_m",
+    "violated",
+    "at_start",
+    "well_clear_distance_m",
+    "well_clear_tau_mod_s",
+    "first_loss_of_well_clear_s",
+}
+AT_START_KEYS = {
+    "range_m",
+    "time_to_cpa_s",
+    "distance_at_cpa_m",
+    "horizontal_miss_distance_m",
+    "tau_mod_s",
+    "closure_rate_mps",
+}
 
 #: A small scenario: one UAV past a tower a little off its line, a few hundred steps.
 MINI = """\
@@ -162,8 +180,9 @@ def test_run_json_has_the_documented_keys(head_on: dict[str, Any]) -> None:
         assert set(agent) == AGENT_KEYS
     for pair in head_on["pairs"]:
         assert set(pair) == PAIR_KEYS
+        assert set(pair["at_start"]) == AT_START_KEYS
     # the README names exactly these keys
-    assert documented_json_keys() == TOP_KEYS | AGENT_KEYS | PAIR_KEYS
+    assert documented_json_keys() == TOP_KEYS | AGENT_KEYS | PAIR_KEYS | AT_START_KEYS
 
 
 def test_run_head_on_keeps_the_promise(head_on: dict[str, Any]) -> None:

@@ -60,6 +60,17 @@ def _agent_dict(agent: AgentMetrics) -> dict[str, Any]:
     }
 
 
+#: The alerting figures of a pair, each with the unit of its JSON key.
+_ALERTING_UNITS = (
+    ("range", "m"),
+    ("time_to_cpa", "s"),
+    ("distance_at_cpa", "m"),
+    ("horizontal_miss_distance", "m"),
+    ("tau_mod", "s"),
+    ("closure_rate", "mps"),
+)
+
+
 def _pair_dict(pair: PairMetrics) -> dict[str, Any]:
     return {
         "ids": [pair.first, pair.second],
@@ -67,6 +78,13 @@ def _pair_dict(pair: PairMetrics) -> dict[str, Any]:
         "time_of_min_distance_s": _finite_or_none(pair.time_of_min_distance),
         "protected_radius_m": _finite_or_none(pair.protected_radius),
         "violated": pair.violated,
+        "at_start": {
+            f"{name}_{unit}": _finite_or_none(float(getattr(pair.at_start, name)))
+            for name, unit in _ALERTING_UNITS
+        },
+        "well_clear_distance_m": _finite_or_none(pair.well_clear.distance),
+        "well_clear_tau_mod_s": _finite_or_none(pair.well_clear.tau_mod),
+        "first_loss_of_well_clear_s": _finite_or_none(pair.first_loss_of_well_clear),
     }
 
 

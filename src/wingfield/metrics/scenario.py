@@ -9,6 +9,10 @@ Definitions shared by the command line, the tests and campaigns (the step quanti
 - A pair's protected radius is the obstacle's ``b`` for an agent-obstacle pair, and the
   larger of the two ``b`` for two agents (neither may reach inside the other's). A pair
   is violated when its separation falls below that radius.
+- Alerting and well clear (:mod:`wingfield.metrics.well_clear`): each pair's figures at
+  the start of the flight (time to CPA, distance at CPA, horizontal miss distance, modified
+  tau, closure rate: the encounter as it stood before anyone turned) and the first sample
+  at which it was not well clear, while the agent (both agents) still flew.
 - Path: length flown, extra length over the straight line from start to goal, maximum
   and RMS cross-track error from that line, time to goal.
 - Control: maximum absolute bank, fraction of time at the bank limit, bank-command sign
@@ -31,6 +35,12 @@ from wingfield.metrics.steps import (
     count_reversals,
     extra_path_length,
     path_increment,
+)
+from wingfield.metrics.well_clear import (
+    AlertingFigures,
+    WellClearVolume,
+    alerting_figures,
+    first_loss_of_well_clear,
 )
 from wingfield.sim.trajectory import Trajectory
 
@@ -64,6 +74,13 @@ class PairMetrics:
         The radius the pair must keep [m].
     violated : bool
         ``min_distance < protected_radius``.
+    at_start : AlertingFigures
+        The alerting figures at the start of the flight (0-d arrays), with ``DMOD`` the
+        well-clear distance.
+    well_clear : WellClearVolume
+        The volume of :attr:`first_loss_of_well_clear`.
+    first_loss_of_well_clear : float
+        The first sample time at which the pair was not well clear [s] (NaN: never).
     """
 
     first: str
@@ -72,6 +89,9 @@ class PairMetrics:
     time_of_min_distance: float
     protected_radius: float
     violated: bool
+    at_start: AlertingFigures
+    well_clear: WellClearVolume
+    first_loss_of_well_clear: float
 
 
 @dataclass(frozen=True)
@@ -179,12 +199,57 @@ def pair_min_distances(trajectory: Trajectory) -> tuple[FloatArray, FloatArray]:
     return best, when
 
 
-def pair_metrics(trajectory: Trajectory) -> tuple[PairMetrics, ...]:
-    """Separation of each agent-agent pair (once) and each agent-obstacle pair."""
+def _body_velocity(trajectory: Trajectory) -> FloatArray:
+    """Velocities of all bodies, agents first, ``(T, N + M, 2)`` [m/s]."""
+    obstacles = np.array(
+        [obstacle.velocity for obstacle in trajectory.scenario.obstacles], dtype=np.float64
+    ).reshape(1, trajectory.n_obstacles, 2)
+    samples = trajectory.time.size
+    return np.concatenate(
+        (trajectory.velocity, np.broadcast_to(obstacles, (samples, trajectory.n_obstacles, 2))),
+        axis=1,
+    )
+
+
+def _well_clear_figures(
+    trajectory: Trajectory,
+    pair: tuple[int, int],
+    kinematics: tuple[FloatArray, FloatArray],
+    volume: WellClearVolume,
+) -> tuple[AlertingFigures, float]:
+    first, second = pair
+    position, velocity = kinematics
+    relative_position = position[:, first] - position[:, second]
+    relative_velocity = velocity[:, first] - velocity[:, second]
+    at_start = alerting_figures(relative_position[0], relative_velocity[0], volume.distance)
+    flying = trajectory.active[:, first]
+    if second < trajectory.n_agents:
+        flying = flying & trajectory.active[:, second]
+    rows = np.flatnonzero(flying)
+    lost = first_loss_of_well_clear(
+        trajectory.time[rows], relative_position[rows], relative_velocity[rows], volume
+    )
+    return at_start, lost
+
+
+def pair_metrics(
+    trajectory: Trajectory, well_clear: WellClearVolume | None = None
+) -> tuple[PairMetrics, ...]:
+    """Separation and alerting figures of each agent-agent pair (once) and each
+    agent-obstacle pair.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    well_clear : WellClearVolume, optional
+        The well-clear volume of every pair (default: each pair's
+        :meth:`WellClearVolume.for_radius` of its protected radius).
+    """
     distance, when = pair_min_distances(trajectory)
     ids = trajectory.scenario.body_ids
     radii = trajectory.scenario.body_radii()
     n_agents = trajectory.n_agents
+    kinematics = (trajectory.body_position, _body_velocity(trajectory))
     result = []
     for first in range(n_agents):
         for second in range(first + 1, len(ids)):
@@ -203,6 +268,8 @@ def pair_metrics(trajectory: Trajectory) -> tuple[PairMetrics, ...]:
                 radius = radii[second]
             if not math.isfinite(closest):
                 continue
+            volume = well_clear or WellClearVolume.for_radius(float(radius))
+            at_start, lost = _well_clear_figures(trajectory, (first, second), kinematics, volume)
             result.append(
                 PairMetrics(
                     first=ids[first],
@@ -211,6 +278,9 @@ def pair_metrics(trajectory: Trajectory) -> tuple[PairMetrics, ...]:
                     time_of_min_distance=float(moment),
                     protected_radius=float(radius),
                     violated=bool(closest < radius),
+                    at_start=at_start,
+                    well_clear=volume,
+                    first_loss_of_well_clear=lost,
                 )
             )
     return tuple(result)
