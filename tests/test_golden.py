@@ -15,6 +15,7 @@ from golden import BASELINE, OTHER_CPU_TOLERANCE, SAME_CPU
 
 from wingfield.bench.cases import compiled_flight, traffic_scenario
 from wingfield.campaign import run_batch
+from wingfield.campaign.runs import ALERTING_COLUMNS
 from wingfield.io import load_scenario
 from wingfield.io.campaign_file import load_campaign
 from wingfield.sim import simulate
@@ -104,8 +105,10 @@ def test_a_campaign_batch_flies_the_baseline_rows(path: str, runs: int) -> None:
     expected = BASELINE["campaign"][path]
     spec = replace(load_campaign(ROOT / path), runs=runs, batch_size=runs)
     columns = run_batch(spec, 0)
-    assert sorted(columns) == sorted(expected)
-    for name, values in columns.items():
+    # the baseline's columns, and since then the alerting figures at the start
+    assert sorted(columns) == sorted([*expected, *ALERTING_COLUMNS])
+    for name in expected:
+        values = columns[name]
         reference = np.array(
             [np.nan if value is None else value for value in expected[name]], dtype=np.float64
         )

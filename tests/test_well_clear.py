@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +132,33 @@ def test_run_pairs_carry_the_start_figures_and_the_first_loss_of_well_clear():
     assert 0.0 < pair.first_loss_of_well_clear < pair.time_of_min_distance
     wider = pair_metrics(trajectory, WellClearVolume(8.0 * pair.protected_radius))[0]
     assert wider.first_loss_of_well_clear < pair.first_loss_of_well_clear
+
+
+def test_campaign_rows_start_from_the_sampled_encounter_geometry():
+    from wingfield.campaign.runs import alerting_at_start
+    from wingfield.campaign.sampling import sample_batch
+    from wingfield.io.campaign_file import load_campaign
+
+    root = Path(__file__).resolve().parents[1]
+    spec = load_campaign(root / "examples" / "campaigns" / "pairwise-nacp.toml")
+    setup = sample_batch(spec, np.arange(200, dtype=np.int64))
+    figures = alerting_at_start(setup.world)
+    sampled = setup.parameters
+    np.testing.assert_allclose(
+        figures["at_start_time_to_cpa_s"], sampled["time_to_cpa_s"], atol=1e-9
+    )
+    np.testing.assert_allclose(
+        figures["at_start_distance_at_cpa_m"], sampled["miss_distance_m"], atol=1e-9
+    )
+    own, other = sampled["own_airspeed_mps"], sampled["intruder_airspeed_mps"]
+    crossing = np.radians(sampled["crossing_angle_deg"])
+    closure = np.sqrt(own**2 + other**2 - 2.0 * own * other * np.cos(crossing))
+    np.testing.assert_allclose(figures["at_start_closure_rate_mps"], closure, rtol=1e-9)
+    # tau_mod is 0 exactly where the start lies within DMOD (slow overtaking starts close)
+    start_range = np.hypot(sampled["miss_distance_m"], closure * sampled["time_to_cpa_s"])
+    dmod = 4.0 * np.max(setup.world.radius[:, :2], axis=1)
+    tau = figures["at_start_tau_mod_s"]
+    np.testing.assert_array_equal(tau == 0.0, start_range <= dmod)
+    assert np.all(tau >= 0.0) and np.any(tau == 0.0) and np.any(tau > 0.0)
+    miss = figures["at_start_horizontal_miss_distance_m"]
+    assert np.all(miss >= sampled["miss_distance_m"] - 1e-9)

@@ -12,8 +12,20 @@ from numpy.typing import NDArray
 from wingfield.campaign.flight import BatchFlight, fly_batch, unmitigated
 from wingfield.campaign.sampling import sample_batch
 from wingfield.campaign.spec import CampaignSpec
+from wingfield.metrics.well_clear import DEFAULT_WELL_CLEAR_RADII, alerting_figures
+from wingfield.sim.world import World
 
-__all__ = ["RESULT_COLUMNS", "engine_of", "run_batch"]
+__all__ = ["ALERTING_COLUMNS", "RESULT_COLUMNS", "alerting_at_start", "engine_of", "run_batch"]
+
+#: The alerting figures of the own UAV (agent 0) at the start, against the body whose
+#: straight-line CPA is closest (see :func:`alerting_at_start`).
+ALERTING_COLUMNS: tuple[str, ...] = (
+    "at_start_time_to_cpa_s",
+    "at_start_distance_at_cpa_m",
+    "at_start_horizontal_miss_distance_m",
+    "at_start_tau_mod_s",
+    "at_start_closure_rate_mps",
+)
 
 #: Result columns of every run, after the run id and the sampled parameters.
 RESULT_COLUMNS: tuple[str, ...] = (
@@ -28,6 +40,7 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "unmitigated_violated",
     "unmitigated_reached",
     "unmitigated_time_to_goal_s",
+    *ALERTING_COLUMNS,
 )
 
 
@@ -55,6 +68,38 @@ def _own(flight: BatchFlight, multi: bool) -> dict[str, NDArray[np.generic]]:
         "extra_path_m": extra,
         "max_bank_deg": np.degrees(bank),
         "bank_reversals": reversals.astype(np.int64),
+    }
+
+
+def alerting_at_start(world: World) -> dict[str, NDArray[np.generic]]:
+    """The own UAV's (agent 0's) alerting figures at the start of each run (columns of
+    :data:`ALERTING_COLUMNS`, shape ``(B,)``): against the body, UAV or obstacle, whose
+    CPA flying straight is closest, with ``DMOD`` that pair's default well-clear distance
+    (:data:`~wingfield.metrics.well_clear.DEFAULT_WELL_CLEAR_RADII` times its protected
+    radius). ``tau_mod`` is infinite when not closing."""
+    n_agents = world.n_agents
+    heading = np.stack((np.cos(world.course), np.sin(world.course)), axis=-1)
+    velocity = np.concatenate((world.airspeed[..., None] * heading, world.obstacle_velocity), 1)
+    position = np.concatenate((world.start, world.obstacle_start), axis=1)
+    others = np.arange(1, position.shape[1])
+    relative_position = position[:, :1] - position[:, others]
+    relative_velocity = velocity[:, :1] - velocity[:, others]
+    radius = world.radius[:, others]
+    radius = np.where(others < n_agents, np.maximum(world.radius[:, :1], radius), radius)
+    # the distance at CPA does not depend on DMOD
+    nearest = alerting_figures(relative_position, relative_velocity, 1.0).distance_at_cpa
+    closest = np.argmin(nearest, axis=1)[:, None]
+    figures = alerting_figures(
+        np.take_along_axis(relative_position, closest[..., None], axis=1)[:, 0],
+        np.take_along_axis(relative_velocity, closest[..., None], axis=1)[:, 0],
+        DEFAULT_WELL_CLEAR_RADII * np.take_along_axis(radius, closest, axis=1)[:, 0],
+    )
+    return {
+        "at_start_time_to_cpa_s": figures.time_to_cpa,
+        "at_start_distance_at_cpa_m": figures.distance_at_cpa,
+        "at_start_horizontal_miss_distance_m": figures.horizontal_miss_distance,
+        "at_start_tau_mod_s": figures.tau_mod,
+        "at_start_closure_rate_mps": figures.closure_rate,
     }
 
 
@@ -97,4 +142,5 @@ def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
     columns["unmitigated_violated"] = plain["violated"]
     columns["unmitigated_reached"] = plain["reached"]
     columns["unmitigated_time_to_goal_s"] = plain["time_to_goal_s"]
+    columns.update(alerting_at_start(setup.world))
     return columns

@@ -127,7 +127,7 @@ def _time_to_cpa(position: FloatArray, velocity: FloatArray) -> FloatArray:
     return result
 
 
-def _tau_mod(position: FloatArray, velocity: FloatArray, dmod: float) -> FloatArray:
+def _tau_mod(position: FloatArray, velocity: FloatArray, dmod: FloatArray) -> FloatArray:
     along = np.sum(position * velocity, axis=-1)
     range_squared = np.sum(position * position, axis=-1)
     closing = along < 0.0
@@ -140,7 +140,7 @@ def _tau_mod(position: FloatArray, velocity: FloatArray, dmod: float) -> FloatAr
 def alerting_figures(
     relative_position: ArrayLike,
     relative_velocity: ArrayLike,
-    dmod: float,
+    dmod: ArrayLike,
     lookahead: float = DEFAULT_LOOKAHEAD,
 ) -> AlertingFigures:
     """The alerting figures of pairs flying straight (see the module for each definition).
@@ -149,7 +149,7 @@ def alerting_figures(
     ----------
     relative_position, relative_velocity : array_like, shape (..., 2)
         The own UAV relative to the other body [m], [m/s].
-    dmod : float
+    dmod : array_like, shape (...) or broadcastable
         The distance modifier of modified tau [m].
     lookahead : float
         The look-ahead of the horizontal miss distance [s].
@@ -176,7 +176,7 @@ def alerting_figures(
         time_to_cpa=time,
         distance_at_cpa=norm(position + time[..., None] * velocity),
         horizontal_miss_distance=norm(position + horizon[..., None] * velocity),
-        tau_mod=_tau_mod(position, velocity, dmod),
+        tau_mod=_tau_mod(position, velocity, np.asarray(dmod, dtype=np.float64)),
         closure_rate=norm(velocity),
     )
 
