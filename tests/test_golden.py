@@ -15,7 +15,7 @@ from golden import BASELINE, OTHER_CPU_TOLERANCE, SAME_CPU
 
 from wingfield.bench.cases import compiled_flight, traffic_scenario
 from wingfield.campaign import run_batch
-from wingfield.campaign.runs import ALERTING_COLUMNS
+from wingfield.campaign.runs import ALERTING_COLUMNS, AVOIDABILITY_COLUMNS
 from wingfield.io import load_scenario
 from wingfield.io.campaign_file import load_campaign
 from wingfield.sim import simulate
@@ -105,8 +105,12 @@ def test_a_campaign_batch_flies_the_baseline_rows(path: str, runs: int) -> None:
     expected = BASELINE["campaign"][path]
     spec = replace(load_campaign(ROOT / path), runs=runs, batch_size=runs)
     columns = run_batch(spec, 0)
-    # the baseline's columns, and since then the alerting figures at the start
-    assert sorted(columns) == sorted([*expected, *ALERTING_COLUMNS])
+    # the baseline's columns, and since then the alerting figures at the start and, against
+    # a non-cooperative intruder, the avoidability of each run
+    added = [*ALERTING_COLUMNS]
+    if spec.encounter.kind == "pairwise" and spec.encounter.intruder == "non-cooperative":
+        added += AVOIDABILITY_COLUMNS
+    assert sorted(columns) == sorted([*expected, *added])
     for name in expected:
         values = columns[name]
         reference = np.array(

@@ -11,11 +11,20 @@ from numpy.typing import NDArray
 
 from wingfield.campaign.flight import BatchFlight, fly_batch, unmitigated
 from wingfield.campaign.sampling import sample_batch
-from wingfield.campaign.spec import CampaignSpec
+from wingfield.campaign.spec import CampaignSpec, PairwiseEncounter
+from wingfield.metrics.avoidability import search_escape
 from wingfield.metrics.well_clear import DEFAULT_WELL_CLEAR_RADII, alerting_figures
 from wingfield.sim.world import World
 
-__all__ = ["ALERTING_COLUMNS", "RESULT_COLUMNS", "alerting_at_start", "engine_of", "run_batch"]
+__all__ = [
+    "ALERTING_COLUMNS",
+    "AVOIDABILITY_COLUMNS",
+    "RESULT_COLUMNS",
+    "alerting_at_start",
+    "avoidability",
+    "engine_of",
+    "run_batch",
+]
 
 #: The alerting figures of the own UAV (agent 0) at the start, against the body whose
 #: straight-line CPA is closest (see :func:`alerting_at_start`).
@@ -27,7 +36,12 @@ ALERTING_COLUMNS: tuple[str, ...] = (
     "at_start_closure_rate_mps",
 )
 
-#: Result columns of every run, after the run id and the sampled parameters.
+#: The avoidability columns of a pairwise campaign against a non-cooperative intruder
+#: (see :func:`avoidability`).
+AVOIDABILITY_COLUMNS: tuple[str, ...] = ("avoidable", "best_escape_min_separation_m")
+
+#: Result columns of every run, after the run id and the sampled parameters (and
+#: :data:`AVOIDABILITY_COLUMNS` where they apply).
 RESULT_COLUMNS: tuple[str, ...] = (
     "min_separation_m",
     "violated",
@@ -103,6 +117,35 @@ def alerting_at_start(world: World) -> dict[str, NDArray[np.generic]]:
     }
 
 
+def avoidability(
+    world: World, violated: NDArray[np.bool_], sensing_range: float
+) -> dict[str, NDArray[np.generic]]:
+    """Whether each run of a non-cooperative pairwise batch was avoidable (columns of
+    :data:`AVOIDABILITY_COLUMNS`, shape ``(B,)``).
+
+    A run the law kept clear was avoidable: its own flight shows it, and no search is
+    flown (``best_escape_min_separation_m`` NaN). For a run it did not, the escape search
+    of :func:`~wingfield.metrics.avoidability.search_escape` (perfect knowledge of the
+    intruder's track, from the moment it is within ``sensing_range`` [m]) decides, and
+    gives the best escape's smallest separation [m].
+    """
+    avoidable = ~violated
+    best = np.full(violated.shape, np.nan)
+    vehicle = world.vehicles[0][0]
+    for run in np.flatnonzero(violated):
+        escape = search_escape(
+            vehicle,
+            (world.start[run, 0], float(world.course[run, 0]), float(world.airspeed[run, 0])),
+            world.goal[run, 0],
+            (world.obstacle_start[run], world.obstacle_velocity[run], world.radius[run, 1:]),
+            (world.dt, float(world.n_steps[run]) * world.dt),
+            sensing_range=sensing_range,
+        )
+        avoidable[run] = escape.avoidable
+        best[run] = escape.min_separation
+    return {"avoidable": avoidable, "best_escape_min_separation_m": best}
+
+
 def engine_of(spec: CampaignSpec) -> str:
     """The engine that flies the campaign's law: ``"compiled"`` when it flies the law and
     the vehicle, ``"numpy"`` otherwise (the same for every batch). The unmitigated flight
@@ -143,4 +186,8 @@ def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
     columns["unmitigated_reached"] = plain["reached"]
     columns["unmitigated_time_to_goal_s"] = plain["time_to_goal_s"]
     columns.update(alerting_at_start(setup.world))
+    encounter = spec.encounter
+    if isinstance(encounter, PairwiseEncounter) and encounter.intruder == "non-cooperative":
+        violated = np.asarray(guided["violated"], dtype=bool)
+        columns.update(avoidability(setup.world, violated, encounter.sensing_range))
     return columns

@@ -15,6 +15,7 @@ from typing import Any
 
 from wingfield.guidance.protocol import GuidanceLaw
 from wingfield.guidance.registry import build_law, law_values
+from wingfield.metrics.avoidability import DEFAULT_SENSING_RANGE
 from wingfield.models.protocol import VehicleModel
 from wingfield.models.registry import build_vehicle, vehicle_values
 from wingfield.validation import (
@@ -70,6 +71,10 @@ class PairwiseEncounter:
         ``b`` of the intruder and of the own UAV [m].
     time_after_cpa : float
         The goals lie on the straight tracks this long past the closest approach [s].
+    sensing_range : float
+        The range at which the own UAV first knows of a non-cooperative intruder [m]:
+        where the avoidability search of a violated run starts
+        (:mod:`wingfield.metrics.avoidability`).
     """
 
     intruder: str = choice("non-cooperative", INTRUDER_KINDS)
@@ -80,6 +85,7 @@ class PairwiseEncounter:
     time_to_cpa: tuple[float, float] = span((30.0, 60.0), unit="s", low=0.0, low_open=True)
     protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
     time_after_cpa: float = quantity(20.0, unit="s", low=0.0, low_open=True)
+    sensing_range: float = quantity(DEFAULT_SENSING_RANGE, unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
