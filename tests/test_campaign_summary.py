@@ -98,3 +98,20 @@ def test_binned_rates_and_per_level_risk_ratios() -> None:
     rows = fault_risk_ratios(runs, "position_noise_m", 200, 1)
     assert [row["level"] for row in rows] == [0.0, 12.0]
     assert sum(row["runs"] for row in rows) == 400
+
+
+def test_summary_splits_the_violations_into_avoidable_and_unavoidable() -> None:
+    spec = CampaignSpec(name="s", runs=400, seed=1)
+    runs = _runs(400)
+    assert "avoidable_violations" not in summarize(spec, runs)
+    # every other violation found an escape; runs kept clear are avoidable by their flight
+    violated = np.flatnonzero(runs["violated"])
+    avoidable = np.ones(400, dtype=bool)
+    avoidable[violated[::2]] = False
+    summary = summarize(spec, {**runs, "avoidable": avoidable})
+    assert summary["unavoidable_violations"] == violated[::2].size
+    assert summary["avoidable_violations"] == violated.size - violated[::2].size
+    assert (
+        summary["avoidable_violations"] + summary["unavoidable_violations"]
+        == (summary["violations"])
+    )

@@ -9,6 +9,9 @@ Definitions (also in ``docs/campaigns.md``):
   is the same as drawing the counts of the four pair outcomes from a multinomial. The
   bootstrap is seeded from the campaign seed. Resamples with no unmitigated violation are
   left out and counted (``risk_ratio_bootstrap_undefined``).
+- Against a non-cooperative intruder, the violations split into ``avoidable_violations``
+  (an escape of :mod:`wingfield.metrics.avoidability` existed) and
+  ``unavoidable_violations`` (none of that family did).
 - With no unmitigated violation the risk ratio is undefined: ``risk_ratio`` and its
   interval are ``null``. With violations only unmitigated (``k_avoid = 0``) the ratio is 0
   and the bootstrap interval collapses to [0, 0], so the upper bound reported is instead
@@ -162,6 +165,10 @@ def summarize(spec: CampaignSpec, runs: dict[str, NDArray[Any]]) -> dict[str, An
         }
     )
     result.update(paired_risk_ratio(avoid, plain, spec.bootstrap_samples, spec.seed))
+    if "avoidable" in runs:
+        avoidable = runs["avoidable"].astype(bool)
+        result["avoidable_violations"] = int(np.count_nonzero(avoid & avoidable))
+        result["unavoidable_violations"] = int(np.count_nonzero(avoid & ~avoidable))
     result["min_separation_m"] = {"min": float(np.min(separation)), **_quantiles(separation)}
     result["unmitigated_min_separation_m"] = {
         "min": float(np.min(plain_separation)),

@@ -67,6 +67,14 @@ def _summary_text(summary: dict[str, Any]) -> str:
         f"violations with avoidance: {summary['violations']} "
         f"(rate {summary['violation_rate']:.4g}, "
         f"95% {format_interval(summary['violation_rate_95'], 4)})",
+        *(
+            [
+                f"  of which avoidable: {summary['avoidable_violations']}, unavoidable: "
+                f"{summary['unavoidable_violations']} (no escape found)"
+            ]
+            if "avoidable_violations" in summary
+            else []
+        ),
         f"violations unmitigated:    {summary['unmitigated_violations']} "
         f"(rate {summary['unmitigated_violation_rate']:.4g})",
         "risk ratio: "

@@ -71,6 +71,16 @@ def write_report(folder: Path) -> Path:
         "|---|---|---|",
         f"| violations (separation < {radius:g} m) | {summary['violations']} "
         f"| {summary['unmitigated_violations']} |",
+        *(
+            [
+                f"| of which avoidable (an escape existed) "
+                f"| {summary['avoidable_violations']} | |",
+                f"| of which unavoidable (no escape found) "
+                f"| {summary['unavoidable_violations']} | |",
+            ]
+            if "avoidable_violations" in summary
+            else []
+        ),
         f"| violation rate (95% Wilson) | {summary['violation_rate']:.4g} "
         f"{format_interval(summary['violation_rate_95'])} | "
         f"{summary['unmitigated_violation_rate']:.4g} "
