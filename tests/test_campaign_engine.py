@@ -252,9 +252,45 @@ def test_report_writes_markdown_and_plots(flown: Path, tmp_path: Path) -> None:
     report = (out / "report.md").read_text(encoding="utf-8")
     summary = json.loads((out / "summary.json").read_text())
     assert f"{summary['violations']} | {summary['unmitigated_violations']}" in report
-    for image in ("min-separation.png", "violation-rates.png", "risk-ratio-faults.png"):
+    images = (
+        "min-separation.png",
+        "violation-rates.png",
+        "violation-heat-maps.png",
+        "risk-ratio-faults.png",
+    )
+    for image in images:
         assert f"({image})" in report
         assert (out / image).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a cooperative intruder: no avoidability search, so no split
+    assert "avoidable_violations" not in summary
+    assert "`a/k`" not in report
+
+
+def test_a_non_cooperative_report_splits_the_violations(tmp_path: Path) -> None:
+    spec = tmp_path / "nacp.toml"
+    spec.write_text(
+        SPEC.replace('intruder = "cooperative"', 'intruder = "non-cooperative"')
+        .replace("[faults]", "[faults]\nupdate_rate_hz = 1.0")
+        .replace('name = "engine test"', 'name = "nacp test"'),
+        encoding="utf-8",
+    )
+    out = tmp_path / "c"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1", "--json"]) == 0
+    assert main(["report", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    runs = read_runs(out)
+    violated = runs["violated"].astype(bool)
+    avoidable = runs["avoidable"].astype(bool)
+    assert violated.any()  # the split below is not of nothing
+    assert summary["avoidable_violations"] == int(np.sum(violated & avoidable))
+    assert summary["unavoidable_violations"] == int(np.sum(violated & ~avoidable))
+    assert np.all(avoidable[~violated])
+    assert np.all(np.isnan(runs["best_escape_min_separation_m"][~violated]))
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert f"| of which avoidable (an escape existed) | {summary['avoidable_violations']} |" in (
+        report
+    )
+    assert "`a/k`" in report and (out / "violation-heat-maps.png").is_file()
     # one table row per level of each swept fault
     assert "| position noise, 1-sigma per axis [m] |" in report
     assert "| latency [s] |" in report

@@ -15,6 +15,7 @@ __all__ = ["format_interval", "write_report"]
 
 _SEPARATION_PNG = "min-separation.png"
 _RATES_PNG = "violation-rates.png"
+_HEAT_PNG = "violation-heat-maps.png"
 _FAULTS_PNG = "risk-ratio-faults.png"
 _DPI = 80
 
@@ -48,6 +49,7 @@ def write_report(folder: Path) -> Path:
         fault_risk_ratios,
         plot_fault_risk_ratios,
         plot_separation_histogram,
+        plot_violation_heat_maps,
         plot_violation_rates,
     )
     from wingfield.viz.plots import save_figure
@@ -132,6 +134,14 @@ def write_report(folder: Path) -> Path:
             f"![violation rates]({_RATES_PNG})",
             "",
         ]
+        save_figure(plot_violation_heat_maps(runs), folder / _HEAT_PNG, dpi=_DPI)
+        lines += [f"![violation heat maps]({_HEAT_PNG})", ""]
+        if "avoidable" in runs:
+            lines += [
+                "In each cell with violations, `a/k`: how many of its `k` violations were "
+                "avoidable (an escape of `wingfield.metrics.avoidability` existed).",
+                "",
+            ]
     swept = [column for column in FAULT_LABELS if np.unique(runs[column]).size > 1]
     lines += ["## Risk ratio against the fault levels", ""]
     if swept:

@@ -18,10 +18,12 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "binned_violation_grid",
     "binned_violation_rates",
     "fault_risk_ratios",
     "plot_fault_risk_ratios",
     "plot_separation_histogram",
+    "plot_violation_heat_maps",
     "plot_violation_rates",
 ]
 
@@ -125,6 +127,113 @@ def plot_violation_rates(runs: Columns) -> Figure:
         axes.set_ylim(bottom=0.0)
         axes.grid(alpha=0.3)
     figure.axes[0].legend(fontsize=8)
+    return figure
+
+
+def _bin_index(values: NDArray[np.float64], edges: NDArray[np.float64]) -> NDArray[np.intp]:
+    index: NDArray[np.intp] = np.clip(
+        np.searchsorted(edges, values, side="right") - 1, 0, edges.size - 2
+    )
+    return index
+
+
+def binned_violation_grid(
+    values: tuple[NDArray[np.float64], NDArray[np.float64]],
+    flags: tuple[NDArray[np.bool_], NDArray[np.bool_]],
+    edges: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Violations over a grid of two encounter parameters.
+
+    Parameters
+    ----------
+    values : (ndarray, ndarray)
+        Each run's ``x`` and ``y``, shape (R,).
+    flags : (ndarray of bool, ndarray of bool)
+        Each run's violation, and whether it was avoidable, shape (R,).
+    edges : (ndarray, ndarray)
+        Bin edges along ``x`` (``X + 1``) and ``y`` (``Y + 1``).
+
+    Returns
+    -------
+    rates : ndarray, shape (Y, X)
+        Violation rate per cell (NaN where empty).
+    runs, violations, avoidable : ndarray of int64, shape (Y, X)
+        Runs, violations and avoidable violations per cell.
+
+    Examples
+    --------
+    >>> rates, runs, hits, avoidable = binned_violation_grid(
+    ...     (np.array([0.5, 0.5, 1.5]), np.array([0.5, 0.5, 0.5])),
+    ...     (np.array([True, False, True]), np.array([True, True, False])),
+    ...     (np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0])))
+    >>> rates.tolist(), runs.tolist(), avoidable.tolist()
+    ([[0.5, 1.0]], [[2, 1]], [[1, 0]])
+    """
+    x_edges, y_edges = edges
+    violated, avoidable = flags
+    cells = (x_edges.size - 1) * (y_edges.size - 1)
+    cell = _bin_index(values[1], y_edges) * (x_edges.size - 1) + _bin_index(values[0], x_edges)
+    shape = (y_edges.size - 1, x_edges.size - 1)
+    runs = np.bincount(cell, minlength=cells).reshape(shape)
+    hits = np.bincount(cell, weights=violated.astype(np.float64), minlength=cells)
+    saved = np.bincount(cell, weights=(violated & avoidable).astype(np.float64), minlength=cells)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rates = np.where(runs > 0, hits.reshape(shape) / np.maximum(runs, 1), np.nan)
+    return (
+        rates,
+        runs.astype(np.int64),
+        hits.reshape(shape).astype(np.int64),
+        saved.reshape(shape).astype(np.int64),
+    )
+
+
+def _edges(values: NDArray[np.float64], bins: int) -> NDArray[np.float64]:
+    low, high = float(np.min(values)), float(np.max(values))
+    return np.linspace(low, high if high > low else low + 1.0, bins + 1)
+
+
+def plot_violation_heat_maps(runs: Columns) -> Figure:
+    """Violation rate with avoidance over crossing angle x speed ratio and over miss
+    distance x time to CPA (pairwise runs); each cell with violations says how many of
+    them were avoidable (``a/k``) where the runs carry the ``avoidable`` column."""
+    figure = new_figure(figsize=(9.0, 3.8), layout="constrained")
+    ratio = runs["intruder_airspeed_mps"] / runs["own_airspeed_mps"]
+    panels = (
+        (runs["crossing_angle_deg"], ratio, "crossing angle [deg]", "intruder / own speed", 9, 6),
+        (runs["miss_distance_m"], runs["time_to_cpa_s"], "miss distance if nobody avoided [m]",
+         "time to CPA [s]", 6, 6),
+    )  # fmt: skip
+    violated = runs["violated"].astype(bool)
+    marked = "avoidable" in runs
+    avoidable = runs["avoidable"].astype(bool) if marked else np.zeros_like(violated)
+    image = None
+    for position, (x, y, x_label, y_label, x_bins, y_bins) in enumerate(panels, start=1):
+        axes = figure.add_subplot(1, 2, position)
+        x_edges, y_edges = _edges(x, x_bins), _edges(y, y_bins)
+        rates, _, hits, saved = binned_violation_grid(
+            (x, y), (violated, avoidable), (x_edges, y_edges)
+        )
+        top = max(float(np.nanmax(rates)) if np.isfinite(rates).any() else 0.0, 0.01)
+        image = axes.pcolormesh(
+            x_edges, y_edges, np.ma.masked_invalid(rates), cmap="Reds", vmin=0.0, vmax=top
+        )
+        if marked:
+            for row, column in zip(*np.nonzero(hits), strict=True):
+                axes.text(
+                    0.5 * (x_edges[column] + x_edges[column + 1]),
+                    0.5 * (y_edges[row] + y_edges[row + 1]),
+                    f"{saved[row, column]}/{hits[row, column]}",
+                    ha="center", va="center", fontsize=6,
+                    color="white" if rates[row, column] > 0.6 * top else "black",
+                )  # fmt: skip
+        axes.set_xlabel(x_label)
+        axes.set_ylabel(y_label)
+    if image is not None:
+        figure.colorbar(image, ax=figure.axes, label="violation rate with avoidance")
+    title = "violation rate with avoidance"
+    if marked:
+        title += " (a/k: avoidable of the k violations in the cell)"
+    figure.suptitle(title, fontsize=9)
     return figure
 
 
