@@ -27,7 +27,7 @@ def _encounter(intruder_position, intruder_velocity, radius=30.0, horizon=90.0, 
         ((0.0, 0.0), 0.0, 15.0),
         (1200.0, 0.0),
         (np.array([intruder_position]), np.array([intruder_velocity]), np.array([radius])),
-        (0.1, horizon),
+        horizon,
         **options,
     )
 
@@ -52,13 +52,13 @@ def test_a_track_that_misses_by_more_than_the_radius_needs_no_turn():
 
 
 def test_the_search_starts_no_earlier_than_the_intruder_is_sensed():
-    # sensed only at 300 m (10 s before the CPA, closing at 30 m/s): later turns, a
-    # smaller best separation than with the default range of 2000 m
+    # sensed at 300 m (10 s before the CPA, closing at 30 m/s): fewer, later turns
     early = _encounter((1000.0, 0.0), (-15.0, 0.0))
     late = _encounter((1000.0, 0.0), (-15.0, 0.0), sensing_range=300.0)
     assert late.start_time >= (1000.0 - 300.0) / 30.0 - 1e-9
-    assert late.min_separation <= early.min_separation
     assert late.candidates < early.candidates
+    # sensed at 60 m, 1 s before the radius is reached: no escape
+    assert not _encounter((1000.0, 0.0), (-15.0, 0.0), sensing_range=60.0).avoidable
 
 
 def test_detection_time_of_straight_tracks():
@@ -85,7 +85,7 @@ def test_detection_time_of_straight_tracks():
 def test_without_intruders_everything_is_avoidable():
     escape = search_escape(
         VEHICLE, ((0.0, 0.0), 0.0, 15.0), (500.0, 0.0),
-        (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)), (0.1, 60.0),
+        (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)), 60.0,
     )  # fmt: skip
     assert escape.avoidable and escape.candidates == 0
 
@@ -93,7 +93,7 @@ def test_without_intruders_everything_is_avoidable():
 @pytest.mark.parametrize(
     ("options", "named"),
     [({"start_spacing": 0.0}, "start_spacing"), ({"heading_changes": ()}, "heading_changes"),
-     ({"heading_changes": (-0.1,)}, "heading_changes")],
+     ({"heading_changes": (-0.1,)}, "heading_changes"), ({"step": 0.0}, "step")],
 )  # fmt: skip
 def test_an_escape_family_refuses_an_empty_or_negative_grid(options, named):
     with pytest.raises(ValueError, match=named):
@@ -106,7 +106,7 @@ def test_a_campaign_searches_the_violated_runs_and_trusts_the_flights_that_kept_
         encounter=PairwiseEncounter(
             own_airspeed=(15.0, 15.0), intruder_airspeed=(30.0, 30.0),
             crossing_angle=(math.pi, math.pi), miss_distance=(0.0, 0.0),
-            time_to_cpa=(30.0, 30.0),
+            time_to_cpa=(30.0, 30.0), avoidability=True,
         ),
     )  # fmt: skip
     world = sample_batch(spec, np.arange(6, dtype=np.int64)).world

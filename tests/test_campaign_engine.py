@@ -271,6 +271,7 @@ def test_a_non_cooperative_report_splits_the_violations(tmp_path: Path) -> None:
     spec.write_text(
         SPEC.replace('intruder = "cooperative"', 'intruder = "non-cooperative"')
         .replace("[faults]", "[faults]\nupdate_rate_hz = 1.0")
+        .replace("[encounter]", "[encounter]\navoidability = true")
         .replace('name = "engine test"', 'name = "nacp test"'),
         encoding="utf-8",
     )

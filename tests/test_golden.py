@@ -108,7 +108,7 @@ def test_a_campaign_batch_flies_the_baseline_rows(path: str, runs: int) -> None:
     # the baseline's columns, and since then the alerting figures at the start and, against
     # a non-cooperative intruder, the avoidability of each run
     added = [*ALERTING_COLUMNS]
-    if spec.encounter.kind == "pairwise" and spec.encounter.intruder == "non-cooperative":
+    if getattr(spec.encounter, "avoidability", False):
         added += AVOIDABILITY_COLUMNS
     assert sorted(columns) == sorted([*expected, *added])
     for name in expected:

@@ -36,8 +36,8 @@ ALERTING_COLUMNS: tuple[str, ...] = (
     "at_start_closure_rate_mps",
 )
 
-#: The avoidability columns of a pairwise campaign against a non-cooperative intruder
-#: (see :func:`avoidability`).
+#: The avoidability columns of a pairwise campaign against a non-cooperative intruder,
+#: with ``[encounter] avoidability = true`` (see :func:`avoidability`).
 AVOIDABILITY_COLUMNS: tuple[str, ...] = ("avoidable", "best_escape_min_separation_m")
 
 #: Result columns of every run, after the run id and the sampled parameters (and
@@ -138,7 +138,7 @@ def avoidability(
             (world.start[run, 0], float(world.course[run, 0]), float(world.airspeed[run, 0])),
             world.goal[run, 0],
             (world.obstacle_start[run], world.obstacle_velocity[run], world.radius[run, 1:]),
-            (world.dt, float(world.n_steps[run]) * world.dt),
+            float(world.n_steps[run]) * world.dt,
             sensing_range=sensing_range,
         )
         avoidable[run] = escape.avoidable
@@ -187,7 +187,11 @@ def run_batch(spec: CampaignSpec, index: int) -> dict[str, NDArray[np.generic]]:
     columns["unmitigated_time_to_goal_s"] = plain["time_to_goal_s"]
     columns.update(alerting_at_start(setup.world))
     encounter = spec.encounter
-    if isinstance(encounter, PairwiseEncounter) and encounter.intruder == "non-cooperative":
+    if (
+        isinstance(encounter, PairwiseEncounter)
+        and encounter.intruder == "non-cooperative"
+        and encounter.avoidability
+    ):
         violated = np.asarray(guided["violated"], dtype=bool)
         columns.update(avoidability(setup.world, violated, encounter.sensing_range))
     return columns

@@ -23,6 +23,7 @@ from wingfield.validation import (
     check_fields,
     choice,
     count,
+    flag,
     levels,
     quantity,
     span,
@@ -75,6 +76,9 @@ class PairwiseEncounter:
         The range at which the own UAV first knows of a non-cooperative intruder [m]:
         where the avoidability search of a violated run starts
         (:mod:`wingfield.metrics.avoidability`).
+    avoidability : bool
+        Whether each violated run against a non-cooperative intruder is searched for an
+        escape (the ``avoidable`` columns; a fraction of a second per violated run).
     """
 
     intruder: str = choice("non-cooperative", INTRUDER_KINDS)
@@ -86,6 +90,7 @@ class PairwiseEncounter:
     protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
     time_after_cpa: float = quantity(20.0, unit="s", low=0.0, low_open=True)
     sensing_range: float = quantity(DEFAULT_SENSING_RANGE, unit="m", low=0.0, low_open=True)
+    avoidability: bool = flag(False)
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -8,16 +8,21 @@ manoeuvres:
     fly straight until t0; then hold a turn at the bank limit to the left or the right
     (or stay level) for a duration; then head for the goal,
 
-with ``t0`` on a grid from the moment the first intruder comes within the sensing range
+with ``t0`` every 2 s from the moment the first intruder comes within the sensing range
 (on the straight-line prediction; the start if it already is) to its straight-line
-closest approach, and the durations those of heading changes from 15 to 180 degrees at
-the bank limit. A manoeuvre is safe when the own UAV's separation from every intruder
-(the closest approach within each step, both moving linearly between samples, as in
-:mod:`wingfield.metrics.scenario`) stays at or above the intruder's protected radius
-until the own UAV arrives or the horizon ends.
+closest approach, and the durations those of heading changes of 30, 60, 90, 135 and 180
+degrees at the bank limit (:class:`EscapeFamily`). A manoeuvre is safe when the own
+UAV's separation from every intruder (the closest approach within each step, both moving
+linearly between samples, as in :mod:`wingfield.metrics.scenario`) stays at or above the
+intruder's protected radius until the own UAV arrives or the horizon ends.
 
 Every manoeuvre flown is a trajectory of the vehicle model, so a safe one found shows
-that the encounter is avoidable: the search is a sound lower bound on avoidability. An
+that the encounter is avoidable: the search is a sound lower bound on avoidability. The
+manoeuvres are flown with a step of their own (:attr:`EscapeFamily.step`, 0.25 s), and
+between samples the own UAV's path is taken as linear; the true path, curving at up to
+``V^2 / R`` (``R`` the turn radius at the bank limit), lies within ``V^2 step^2 / (8 R)`` of
+that line (5 cm at 15 m/s and 35 degrees), which is taken off every separation measured,
+so that the bound stays sound. An
 encounter it finds no escape for may still be avoidable by a manoeuvre outside the
 family (a later reversal, a turn at less than the bank limit), so "unavoidable" means
 "no escape in this family".
@@ -58,14 +63,20 @@ class EscapeFamily:
     heading_changes : tuple of float
         Heading changes of the turn at the bank limit [rad], each positive; each gives a
         duration ``change / (g tan(max_bank) / V)``.
+    step : float
+        The step the manoeuvres are flown with [s] (the autopilot's command is held
+        over it; the vehicle model integrates within it as it always does).
     """
 
-    start_spacing: float = 1.0
+    start_spacing: float = 2.0
     heading_changes: tuple[float, ...] = tuple(
-        math.radians(angle) for angle in (15, 30, 45, 60, 90, 120, 150, 180)
+        math.radians(angle) for angle in (30, 60, 90, 135, 180)
     )
+    step: float = 0.25
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.step) and self.step > 0.0):
+            raise ValueError(f"step must be positive [s], got {self.step!r}")
         if not (math.isfinite(self.start_spacing) and self.start_spacing > 0.0):
             raise ValueError(f"start_spacing must be positive [s], got {self.start_spacing!r}")
         if not self.heading_changes or not all(
@@ -85,7 +96,8 @@ class Escape:
     avoidable : bool
         Whether a manoeuvre of the family kept every separation at or above its radius.
     min_separation : float
-        The best manoeuvre's smallest separation [m] (the largest over the family).
+        The best manoeuvre's smallest separation [m] (the largest over the family), less
+        the margin of the linear path between samples: a lower bound.
     min_separation_ratio : float
         The same in protected radii (the smallest distance-over-radius over intruders).
     start_time : float
@@ -93,7 +105,7 @@ class Escape:
     direction : int
         +1 a left turn, -1 a right turn, 0 level.
     duration : float
-        How long the turn is held [s].
+        How long the turn is held [s] (0 level).
     candidates : int
         Manoeuvres flown.
     """
@@ -157,7 +169,7 @@ def search_escape(
     own: tuple[ArrayLike, float, float],
     goal: ArrayLike,
     intruders: tuple[ArrayLike, ArrayLike, ArrayLike],
-    timing: tuple[float, float],
+    horizon: float,
     *,
     sensing_range: float = DEFAULT_SENSING_RANGE,
     family: EscapeFamily | None = None,
@@ -176,8 +188,8 @@ def search_escape(
     intruders : (array_like, array_like, array_like)
         Positions ``(M, 2)`` [m] at time 0, velocities ``(M, 2)`` [m/s] and protected radii
         ``(M,)`` [m].
-    timing : (float, float)
-        The step ``dt`` and the horizon [s].
+    horizon : float
+        How long the manoeuvres are flown [s] (the own UAV stops earlier at its goal).
     sensing_range : float
         [m], see :func:`detection_time`.
     family : EscapeFamily, optional
@@ -188,9 +200,8 @@ def search_escape(
     Escape
     """
     family = family or EscapeFamily()
-    dt, horizon = timing
-    if not (dt > 0.0 and horizon > 0.0 and math.isfinite(horizon)):
-        raise ValueError(f"timing must be a positive step and horizon [s], got {timing!r}")
+    if not (math.isfinite(horizon) and horizon > 0.0):
+        raise ValueError(f"horizon must be finite and positive [s], got {horizon!r}")
     position, course, airspeed = own
     start = as_vectors(position, "own position")
     target = as_vectors(goal, "goal")
@@ -214,16 +225,20 @@ def search_escape(
     # the turn rate at the bank limit, V / R
     rate = airspeed / float(vehicle.turn_radius(airspeed))
     durations = np.array(family.heading_changes) / rate
-    grid_start, grid_direction, grid_duration = (
+    turns = [
         array.reshape(-1)
-        for array in np.meshgrid(starts, np.array([1.0, -1.0, 0.0]), durations, indexing="ij")
-    )
+        for array in np.meshgrid(starts, np.array([1.0, -1.0]), durations, indexing="ij")
+    ]
+    # and level: straight until t0, then for the goal
+    grid_start = np.concatenate((turns[0], starts))
+    grid_direction = np.concatenate((turns[1], np.zeros(starts.size)))
+    grid_duration = np.concatenate((turns[2], np.zeros(starts.size)))
     outcome = _fly(
         vehicle,
         (start, course, airspeed, target),
         (body_position, body_velocity, body_radius),
         (grid_start, grid_direction, grid_duration),
-        (dt, horizon),
+        (family.step, horizon),
     )
     best = int(np.argmax(outcome[1]))
     distance, ratio = outcome
@@ -233,7 +248,7 @@ def search_escape(
         min_separation_ratio=float(ratio[best]),
         start_time=float(grid_start[best]),
         direction=int(grid_direction[best]),
-        duration=float(grid_duration[best]) if grid_direction[best] != 0.0 else 0.0,
+        duration=float(grid_duration[best]),
         candidates=int(grid_start.size),
     )
 
@@ -246,16 +261,20 @@ def _fly(
     timing: tuple[float, float],
 ) -> tuple[FloatArray, FloatArray]:
     """Every manoeuvre of ``grid`` flown: the smallest separation [m] and the smallest
-    separation over radius of each, over the intruders and the steps flown."""
+    separation over radius of each, over the intruders and the steps flown, each less
+    the margin of the module docstring."""
     start, course, airspeed, goal = own
     body_position, body_velocity, body_radius = bodies
     turn_start, direction, duration = grid
     dt, horizon = timing
     count = turn_start.size
+    # how far the curved path can lie from the line between two samples
+    turn_radius = float(vehicle.turn_radius(airspeed))
+    margin = airspeed**2 * dt**2 / (8.0 * turn_radius)
     state = vehicle.initial_state(
         np.broadcast_to(start, (count, 2)), np.full(count, course), np.full(count, airspeed)
     )
-    arrival = float(vehicle.turn_radius(airspeed))
+    arrival = turn_radius
     flying = np.ones(count, dtype=bool)
     closest = np.full(count, np.inf)
     ratio = np.full(count, np.inf)
@@ -275,7 +294,7 @@ def _fly(
         before = state.position[:, None, :] - (body_position + time * body_velocity)[None]
         after = moved.position[:, None, :] - (body_position + (time + dt) * body_velocity)[None]
         distance, _ = closest_approach(before, after)
-        distance = np.where(flying[:, None], distance, np.inf)
+        distance = np.where(flying[:, None], distance - margin, np.inf)
         closest = np.minimum(closest, np.min(distance, axis=1))
         ratio = np.minimum(ratio, np.min(distance / body_radius[None], axis=1))
         arrived, _ = closest_approach(state.position - goal, moved.position - goal)
