@@ -22,7 +22,8 @@ from wingfield.io import load_scenario
 from wingfield.io.results import TRAJECTORY_COLUMNS
 from wingfield.sim import simulate
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAPER_SCENARIOS = ("head-on", "narrow-gap", "four-uav-crossing", "buildings-and-intruder")
 
@@ -776,3 +777,37 @@ def test_preparing_kernels_says_so_only_when_it_takes_long(
     error = capsys.readouterr().err
     assert ("compiling kernels, first run only" in error) is announced
     assert ("2/2" in error) is announced  # the progress bar counted both families
+
+
+@pytest.mark.parametrize(
+    ("command", "missing", "extra"),
+    [
+        (["campaign", "{spec}", "--out", "{out}"], "pyarrow", "campaign"),
+        (["campaign", "{spec}", "--out", "{out}", "--scheduler", "tcp://127.0.0.1:1"],
+         "distributed", "dask"),
+        (["report", "{out}"], "pyarrow", "campaign"),
+        (["run", "head-on", "--out", "{out}", "--format", "parquet"], "pyarrow", "parquet"),
+    ],
+)  # fmt: skip
+def test_a_missing_extra_is_named_before_any_work(
+    command: list[str],
+    missing: str,
+    extra: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    import importlib.util
+
+    found = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *rest: None if name == missing else found(name)
+    )
+    spec = ROOT / "examples" / "campaigns" / "pairwise-nacp.toml"
+    out = tmp_path / "out"
+    arguments = [part.format(spec=spec, out=out) for part in command]
+    assert main(arguments) == 2
+    error = capsys.readouterr().err
+    assert f"needs {missing}: pip install 'wingfield[{extra}]'" in error
+    assert error.count("\n") == 1
+    assert not out.exists()  # nothing flown, nothing written

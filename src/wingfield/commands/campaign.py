@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from wingfield.commands.common import prepare_kernels, worker_count
+from wingfield.commands.common import prepare_kernels, require_extra, worker_count
 
 __all__ = ["add_parser"]
 
@@ -22,6 +22,10 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
 
     if arguments.workers is not None and arguments.scheduler is not None:
         raise ValueError("--workers and --scheduler exclude each other: the cluster has its own")
+    # before any work: nothing is flown or written that could not be stored
+    require_extra(("pyarrow",), "campaign", "wingfield campaign")
+    if arguments.scheduler is not None:
+        require_extra(("dask", "distributed"), "dask", "wingfield campaign --scheduler")
     spec = load_campaign(arguments.spec)
     if engine_of(spec) == "compiled":
         # once, here, before the workers start: they load the kernels from the cache
@@ -92,6 +96,7 @@ def _summary_text(summary: dict[str, Any]) -> str:
 def _command_report(arguments: argparse.Namespace) -> int:
     from wingfield.reports.campaign import write_report
 
+    require_extra(("pyarrow",), "campaign", "wingfield report")
     path = write_report(Path(arguments.dir))
     print(f"wrote {path}")
     return 0

@@ -31,6 +31,7 @@ __all__ = [
     "positive_float",
     "prepare_kernels",
     "print_json",
+    "require_extra",
     "summary_rows",
     "worker_count",
     "write_outputs",
@@ -45,6 +46,22 @@ ANNOUNCE_AFTER_S = 5.0
 
 class InputError(Exception):
     """A problem with what the user asked for; printed as one line, exit code 2."""
+
+
+def require_extra(modules: tuple[str, ...], extra: str, what: str) -> None:
+    """Check, before any work, that the optional ``modules`` are importable.
+
+    Raises
+    ------
+    InputError
+        Naming what needs them and the extra that installs them, e.g.
+        ``wingfield campaign needs pyarrow: pip install 'wingfield[campaign]'``.
+    """
+    import importlib.util
+
+    missing = [name for name in modules if importlib.util.find_spec(name) is None]
+    if missing:
+        raise InputError(f"{what} needs {' and '.join(missing)}: pip install 'wingfield[{extra}]'")
 
 
 def print_json(value: Any) -> None:

@@ -6,7 +6,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from wingfield.commands.common import InputError, fly, print_json, summary_rows, write_outputs
+from wingfield.commands.common import (
+    InputError,
+    fly,
+    print_json,
+    require_extra,
+    summary_rows,
+    write_outputs,
+)
 
 __all__ = ["add_parser"]
 
@@ -16,6 +23,8 @@ def _command(arguments: argparse.Namespace) -> int:
     from wingfield.io.results import metrics_to_dict
     from wingfield.metrics import scenario_metrics
 
+    if arguments.out is not None and arguments.format == "parquet":
+        require_extra(("pyarrow",), "parquet", "wingfield run --format parquet")
     overrides = list(arguments.set or [])
     scenario = load_scenario(arguments.scenario, overrides)
     if arguments.method is not None:
