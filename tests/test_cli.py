@@ -8,6 +8,7 @@ import json
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -811,3 +812,32 @@ def test_a_missing_extra_is_named_before_any_work(
     assert f"needs {missing}: pip install 'wingfield[{extra}]'" in error
     assert error.count("\n") == 1
     assert not out.exists()  # nothing flown, nothing written
+
+
+@pytest.mark.parametrize(
+    ("command", "message"),
+    [
+        (["run", "head-on", "--out", "{file}"], "--out {file}: exists and is not a folder"),
+        (["demo", "--out", "{file}/x"], "--out {file}/x: {file} is a file, not a folder"),
+        (["reproduce", "--out", "{file}"], "--out {file}: exists and is not a folder"),
+        (["campaign", "{spec}", "--out", "{file}"], "--out {file}: exists and is not a folder"),
+        (["field", "--out", "{folder}"], "--out {folder}: is a folder; give a file name"),
+    ],
+)
+def test_an_output_path_is_checked_before_any_work(
+    command: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    names = {
+        "file": tmp_path / "afile",
+        "folder": tmp_path / "afolder",
+        "spec": ROOT / "examples" / "campaigns" / "pairwise-nacp.toml",
+    }
+    names["file"].write_text("keep me\n", encoding="utf-8")
+    names["folder"].mkdir()
+    started = time.perf_counter()
+    assert main([part.format(**names) for part in command]) == 2
+    error = capsys.readouterr().err
+    assert message.format(**names) in error and error.count("\n") == 1
+    assert time.perf_counter() - started < 5.0  # refused at once, nothing flown
+    assert names["file"].read_text(encoding="utf-8") == "keep me\n"
+    assert list(names["folder"].iterdir()) == []

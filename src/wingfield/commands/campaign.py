@@ -8,7 +8,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from wingfield.commands.common import prepare_kernels, require_extra, worker_count
+from wingfield.commands.common import (
+    check_output_folder,
+    prepare_kernels,
+    require_extra,
+    worker_count,
+)
 
 __all__ = ["add_parser"]
 
@@ -24,6 +29,7 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
         raise ValueError("--workers and --scheduler exclude each other: the cluster has its own")
     # before any work: nothing is flown or written that could not be stored
     require_extra(("pyarrow",), "campaign", "wingfield campaign")
+    check_output_folder(arguments.out)
     if arguments.scheduler is not None:
         require_extra(("dask", "distributed"), "dask", "wingfield campaign --scheduler")
     spec = load_campaign(arguments.spec)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import re
 import sys
 import threading
@@ -25,6 +26,8 @@ if TYPE_CHECKING:
 __all__ = [
     "EXIT_BAD_INPUT",
     "InputError",
+    "check_output_file",
+    "check_output_folder",
     "file_stem",
     "finite_float",
     "fly",
@@ -46,6 +49,44 @@ ANNOUNCE_AFTER_S = 5.0
 
 class InputError(Exception):
     """A problem with what the user asked for; printed as one line, exit code 2."""
+
+
+def check_output_folder(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Check, before any work, that ``path`` can be an output folder: an existing folder
+    or a path that can be created, below a writable folder.
+
+    Raises
+    ------
+    InputError
+        Naming the option and the path: an existing file, or no permission to write.
+    """
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{option} {folder}: exists and is not a folder")
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"{option} {folder}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {folder}: no permission to write in {existing}")
+    return folder
+
+
+def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Check, before any work, that ``path`` can be written as a file: not a folder, in a
+    folder that exists or can be created (:func:`check_output_folder`).
+
+    Raises
+    ------
+    InputError
+        Naming the option and the path.
+    """
+    file = Path(path)
+    if file.is_dir():
+        raise InputError(f"{option} {file}: is a folder; give a file name, such as field.png")
+    check_output_folder(file.parent if str(file.parent) else ".", option)
+    return file
 
 
 def require_extra(modules: tuple[str, ...], extra: str, what: str) -> None:

@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
-from wingfield.commands.common import fly, summary_rows, write_outputs
+from wingfield.commands.common import check_output_folder, fly, summary_rows, write_outputs
 
 __all__ = ["DEMO_SCENARIOS", "add_parser"]
 
@@ -28,7 +27,7 @@ def _command(arguments: argparse.Namespace) -> int:
     from wingfield.metrics import scenario_metrics
     from wingfield.viz import plot_field, save_figure
 
-    out = Path(arguments.out)
+    out = check_output_folder(arguments.out)
     results = []
     for name in DEMO_SCENARIOS:
         trajectory = fly(load_scenario(name), show_progress=True)

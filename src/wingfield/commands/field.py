@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from wingfield.commands.common import finite_float, positive_float
+from wingfield.commands.common import check_output_file, finite_float, positive_float
 
 __all__ = ["add_parser"]
 
@@ -14,6 +14,7 @@ __all__ = ["add_parser"]
 def _command(arguments: argparse.Namespace) -> int:
     from wingfield.viz import plot_field, save_figure
 
+    check_output_file(arguments.out)
     figure = plot_field(
         arguments.a,
         arguments.b,

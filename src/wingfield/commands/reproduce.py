@@ -6,7 +6,12 @@ import argparse
 import os
 from typing import Any
 
-from wingfield.commands.common import elapsed_reporter, prepare_kernels, worker_count
+from wingfield.commands.common import (
+    check_output_folder,
+    elapsed_reporter,
+    prepare_kernels,
+    worker_count,
+)
 
 __all__ = ["add_parser"]
 
@@ -39,6 +44,7 @@ def add_parser(commands: Any) -> None:
 def _run(arguments: argparse.Namespace) -> int:
     from wingfield.reports.reproduction import reproduce
 
+    check_output_folder(arguments.out)
     prepare_kernels(("step",))
     result = reproduce(arguments.out, workers=arguments.workers, progress=elapsed_reporter())
     for path in result.figures:

@@ -8,6 +8,7 @@ from typing import Any
 
 from wingfield.commands.common import (
     InputError,
+    check_output_folder,
     fly,
     print_json,
     require_extra,
@@ -23,8 +24,10 @@ def _command(arguments: argparse.Namespace) -> int:
     from wingfield.io.results import metrics_to_dict
     from wingfield.metrics import scenario_metrics
 
-    if arguments.out is not None and arguments.format == "parquet":
-        require_extra(("pyarrow",), "parquet", "wingfield run --format parquet")
+    if arguments.out is not None:
+        check_output_folder(arguments.out)
+        if arguments.format == "parquet":
+            require_extra(("pyarrow",), "parquet", "wingfield run --format parquet")
     overrides = list(arguments.set or [])
     scenario = load_scenario(arguments.scenario, overrides)
     if arguments.method is not None:
