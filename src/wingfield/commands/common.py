@@ -232,7 +232,9 @@ def fly(scenario: Scenario, show_progress: bool, engine: str = "auto") -> Trajec
     from tqdm import tqdm
 
     from wingfield.sim import World, choose_engine, simulate
+    from wingfield.sim.simulate import check_recordable
 
+    check_recordable(scenario)  # before compiling or allocating anything
     if choose_engine(engine, World.from_scenario(scenario)) == "compiled":
         prepare_kernels(("step",))
     with tqdm(

@@ -26,6 +26,7 @@ __all__ = [
     "DEFAULT_AGENT_RADIUS",
     "DEFAULT_AIRSPEED",
     "DEFAULT_DT",
+    "MAX_STEPS",
     "MIN_GOAL_RADIUS",
     "AgentSpec",
     "ObstacleSpec",
@@ -42,6 +43,10 @@ DEFAULT_AIRSPEED = 15.0
 DEFAULT_AGENT_RADIUS = 30.0
 #: The smallest default arrival radius [m].
 MIN_GOAL_RADIUS = 10.0
+
+
+#: The most steps a scenario may last.
+MAX_STEPS = 1e9
 
 
 def default_goal_radius(vehicle: VehicleModel, airspeed: float) -> float:
@@ -211,8 +216,19 @@ class Scenario:
             raise FieldError("dt", self.dt, f"must not exceed duration ({self.duration:g})")
         if not self.agents:
             raise FieldError("agents", (), "needs at least one agent")
+        if self.duration / self.dt > MAX_STEPS:
+            raise FieldError(
+                "duration",
+                self.duration,
+                f"gives {self.duration / self.dt:.3g} steps of {self.dt:g} s; at most "
+                f"{MAX_STEPS:.0e}",
+            )
         self._check_ids()
         self._check_geometry()
+
+    def recorded_samples(self) -> float:
+        """Samples a recorded flight holds: ``(steps + 1)`` times the bodies."""
+        return (self.duration / self.dt + 1.0) * (len(self.agents) + len(self.obstacles))
 
     def _check_ids(self) -> None:
         seen: dict[str, str] = {}
@@ -226,6 +242,16 @@ class Scenario:
     def _check_geometry(self) -> None:
         static = [obstacle for obstacle in self.obstacles if obstacle.static]
         ends = np.array([(agent.start, agent.goal) for agent in self.agents], dtype=np.float64)
+        for number, agent in enumerate(self.agents):
+            reach = agent.resolved_goal_radius()
+            apart = math.hypot(agent.goal[0] - agent.start[0], agent.goal[1] - agent.start[1])
+            if apart <= reach:
+                raise FieldError(
+                    f"agents[{number}].goal",
+                    list(agent.goal),
+                    f"lies {apart:.3g} m from the start, within the goal radius {reach:.3g} m: "
+                    "the UAV would arrive before it flies",
+                )
         if static:
             centres = np.array([obstacle.position for obstacle in static], dtype=np.float64)
             radii = np.array([obstacle.protected_radius for obstacle in static])

@@ -28,8 +28,11 @@ from wingfield.sim.world import World
 __all__ = [
     "COMPILED_FROM",
     "ENGINES",
+    "MAX_RECORDED_SAMPLES",
     "EngineError",
     "ProgressCallback",
+    "TrajectoryTooLargeError",
+    "check_recordable",
     "choose_engine",
     "simulate",
     "start_flight",
@@ -41,6 +44,34 @@ ProgressCallback = Callable[[int, int], None]
 ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
 #: ``engine="auto"`` flies scenarios of at least this many UAVs compiled, when it can.
 COMPILED_FROM = 100
+
+
+#: The most samples (steps + 1, times bodies) :func:`simulate` records: about 3 GB of
+#: trajectory at 64 bytes a body and sample.
+MAX_RECORDED_SAMPLES = 5e7
+
+
+class TrajectoryTooLargeError(ValueError):
+    """A scenario whose recorded trajectory would exceed :data:`MAX_RECORDED_SAMPLES`."""
+
+
+def check_recordable(scenario: Scenario) -> None:
+    """Refuse, before flying, a scenario whose trajectory would not fit.
+
+    Raises
+    ------
+    TrajectoryTooLargeError
+        Naming the scenario, its ``duration_s`` and ``dt_s``, the samples and their size.
+    """
+    samples = scenario.recorded_samples()
+    if samples > MAX_RECORDED_SAMPLES:
+        bodies = len(scenario.agents) + len(scenario.obstacles)
+        raise TrajectoryTooLargeError(
+            f"{scenario.name}: duration_s = {scenario.duration:g} and dt_s = {scenario.dt:g} "
+            f"give {scenario.duration / scenario.dt:.3g} steps of {bodies} bodies, "
+            f"{samples:.3g} samples (about {samples * 64.0 / 1e9:.3g} GB of trajectory); "
+            f"at most {MAX_RECORDED_SAMPLES:.0e}: lengthen dt_s or shorten duration_s"
+        )
 
 
 class EngineError(ValueError):
@@ -113,10 +144,13 @@ def simulate(
     EngineError
         For an unknown engine, or the compiled engine asked for a law or model it does
         not have.
+    TrajectoryTooLargeError
+        For a trajectory of more than :data:`MAX_RECORDED_SAMPLES` samples.
     """
     if not isinstance(scenario, Scenario):
         kind = type(scenario).__name__
         raise TypeError(f"simulate needs a Scenario (see wingfield.load_scenario), got {kind}")
+    check_recordable(scenario)
     world = World.from_scenario(scenario)
     flight = start_flight(world, engine)
     n_agents = world.n_agents
