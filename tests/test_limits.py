@@ -49,3 +49,20 @@ def test_a_goal_within_the_goal_radius_of_the_start_is_refused(goal: tuple[float
     # just outside the radius (32.8 m at 15 m/s and 35 deg) it flies
     far = AgentSpec(id="a", start=(0.0, 0.0), goal=(34.0, 0.0), airspeed=15.0)
     Scenario(name="s", duration=60.0, agents=(far,))
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"runs": 1_000_000_000_000}, "c.toml: runs: must be at most 1e+09"),
+        ({"runs": 100_000_000, "batch_size": 10}, "c.toml: batch_size: gives 10000000 batches"),
+    ],
+)
+def test_a_campaign_too_large_to_book_keep_is_refused(values: dict, message: str) -> None:
+    from wingfield.io.campaign_file import parse_campaign
+    from wingfield.io.schema import ScenarioError
+
+    started = time.perf_counter()
+    with pytest.raises(ScenarioError, match=message.replace("+", r"\+")):
+        parse_campaign({"name": "c", "seed": 1, **values}, "c.toml")
+    assert time.perf_counter() - started < 1.0

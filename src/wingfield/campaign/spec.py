@@ -34,6 +34,8 @@ __all__ = [
     "DEFAULT_BATCH_SIZE",
     "DEFAULT_VOLUMES",
     "INTRUDER_KINDS",
+    "MAX_BATCHES",
+    "MAX_RUNS",
     "CampaignSpec",
     "FaultSpec",
     "MultiEncounter",
@@ -224,6 +226,12 @@ def _default_law() -> GuidanceLaw:
     return law
 
 
+#: The most runs a campaign may have (at a millisecond a run, eleven days).
+MAX_RUNS = 1_000_000_000
+#: The most batches: each is a part file and an entry in the resume bookkeeping.
+MAX_BATCHES = 1_000_000
+
+
 def _default_vehicle() -> VehicleModel:
     vehicle: VehicleModel = build_vehicle()
     return vehicle
@@ -278,6 +286,15 @@ class CampaignSpec:
                 "method",
                 "none",
                 "must not be 'none': every run is also flown unmitigated for comparison",
+            )
+        if self.runs > MAX_RUNS:
+            raise FieldError("runs", self.runs, f"must be at most {MAX_RUNS:.0e}")
+        if self.n_batches > MAX_BATCHES:
+            raise FieldError(
+                "batch_size",
+                self.batch_size,
+                f"gives {self.n_batches} batches of the {self.runs} runs; at most "
+                f"{MAX_BATCHES:.0e}: raise batch_size",
             )
         names = [name for name, _ in self.volumes]
         if len(set(names)) != len(names):
