@@ -13,7 +13,11 @@ from wingfield.campaign.flight import BatchFlight, fly_batch, unmitigated
 from wingfield.campaign.sampling import sample_batch
 from wingfield.campaign.spec import CampaignSpec, PairwiseEncounter
 from wingfield.metrics.avoidability import search_escape
-from wingfield.metrics.well_clear import DEFAULT_WELL_CLEAR_RADII, alerting_figures
+from wingfield.metrics.well_clear import (
+    DEFAULT_WELL_CLEAR_RADII,
+    AlertingFigures,
+    alerting_figures,
+)
 from wingfield.sim.world import World
 
 __all__ = [
@@ -100,13 +104,12 @@ def alerting_at_start(world: World) -> dict[str, NDArray[np.generic]]:
     relative_velocity = velocity[:, :1] - velocity[:, others]
     radius = world.radius[:, others]
     radius = np.where(others < n_agents, np.maximum(world.radius[:, :1], radius), radius)
-    # the distance at CPA does not depend on DMOD
-    nearest = alerting_figures(relative_position, relative_velocity, 1.0).distance_at_cpa
-    closest = np.argmin(nearest, axis=1)[:, None]
-    figures = alerting_figures(
-        np.take_along_axis(relative_position, closest[..., None], axis=1)[:, 0],
-        np.take_along_axis(relative_velocity, closest[..., None], axis=1)[:, 0],
-        DEFAULT_WELL_CLEAR_RADII * np.take_along_axis(radius, closest, axis=1)[:, 0],
+    every = alerting_figures(
+        relative_position, relative_velocity, DEFAULT_WELL_CLEAR_RADII * radius
+    )
+    closest = np.argmin(every.distance_at_cpa, axis=1)[:, None]
+    figures = AlertingFigures(
+        *(np.take_along_axis(values, closest, axis=1)[:, 0] for values in every)
     )
     return {
         "at_start_time_to_cpa_s": figures.time_to_cpa,

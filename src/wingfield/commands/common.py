@@ -85,7 +85,7 @@ def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Pa
     file = Path(path)
     if file.is_dir():
         raise InputError(f"{option} {file}: is a folder; give a file name, such as field.png")
-    check_output_folder(file.parent if str(file.parent) else ".", option)
+    check_output_folder(file.parent, option)
     return file
 
 

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from wingfield.geometry import FloatArray, as_vectors, closest_approach
 from wingfield.guidance.protocol import GuidanceCommand
+from wingfield.metrics.well_clear import alerting_figures
 from wingfield.models.protocol import VehicleModel
 
 __all__ = [
@@ -214,12 +215,8 @@ def search_escape(
     detected = detection_time(start, velocity, body_position, body_velocity, sensing_range)
     if not math.isfinite(detected):
         detected = 0.0
-    relative = body_position - start
-    motion = body_velocity - velocity
-    speed_squared = np.sum(motion * motion, axis=-1)
-    cpa = np.where(speed_squared > 0.0, -np.sum(relative * motion, axis=-1), 0.0) / np.where(
-        speed_squared > 0.0, speed_squared, 1.0
-    )
+    # the distance modifier plays no part in the time to CPA
+    cpa = alerting_figures(start - body_position, velocity - body_velocity, 1.0).time_to_cpa
     last_start = min(max(float(np.max(cpa)), detected), horizon)
     starts = np.arange(detected, last_start + 0.5 * family.start_spacing, family.start_spacing)
     # the turn rate at the bank limit, V / R

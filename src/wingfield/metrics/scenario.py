@@ -199,18 +199,6 @@ def pair_min_distances(trajectory: Trajectory) -> tuple[FloatArray, FloatArray]:
     return best, when
 
 
-def _body_velocity(trajectory: Trajectory) -> FloatArray:
-    """Velocities of all bodies, agents first, ``(T, N + M, 2)`` [m/s]."""
-    obstacles = np.array(
-        [obstacle.velocity for obstacle in trajectory.scenario.obstacles], dtype=np.float64
-    ).reshape(1, trajectory.n_obstacles, 2)
-    samples = trajectory.time.size
-    return np.concatenate(
-        (trajectory.velocity, np.broadcast_to(obstacles, (samples, trajectory.n_obstacles, 2))),
-        axis=1,
-    )
-
-
 def _well_clear_figures(
     trajectory: Trajectory,
     pair: tuple[int, int],
@@ -249,7 +237,7 @@ def pair_metrics(
     ids = trajectory.scenario.body_ids
     radii = trajectory.scenario.body_radii()
     n_agents = trajectory.n_agents
-    kinematics = (trajectory.body_position, _body_velocity(trajectory))
+    kinematics = (trajectory.body_position, trajectory.body_velocity)
     result = []
     for first in range(n_agents):
         for second in range(first + 1, len(ids)):

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 
 from wingfield.geometry import GRAVITY, FloatArray
 from wingfield.models.autopilot import HeadingAutopilot
-from wingfield.models.fixed_wing import BankToTurnModel, RollResponse, check_gravity
-from wingfield.validation import check_fields, quantity
+from wingfield.models.fixed_wing import BankToTurnModel, RollResponse
+from wingfield.validation import quantity
 
 __all__ = ["FirstOrderRoll"]
 
@@ -53,10 +53,6 @@ class FirstOrderRoll(BankToTurnModel):
     max_substep: float = quantity(0.01, unit="s", low=0.0, low_open=True)
     autopilot: HeadingAutopilot = field(default_factory=HeadingAutopilot)
     gravity: float = GRAVITY
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        check_gravity(self.gravity)
 
     @property
     def name(self) -> str:

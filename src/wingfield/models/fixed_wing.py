@@ -154,16 +154,21 @@ class BankToTurnModel:
     (attribute ``autopilot``) whose bank command it holds over each step, gravity
     (attribute ``gravity``), and wings-level trimmed flight at the start.
 
-    A model built on it defines its ``name``, its longest sub-step (attribute
-    ``max_substep``) and ``roll_response(substep)``: how the bank and the roll rate follow
-    a command held over one sub-step. :meth:`integrate` does the rest, the same for every
-    such model: the turn rate ``(g / V) tan(phi)`` and the position, sub-step by sub-step
-    (:func:`turn_substep`).
+    A model built on it is a frozen dataclass whose fields are checked on construction
+    (their declared constraints, and gravity), and defines its ``name``, its longest
+    sub-step (attribute ``max_substep``) and ``roll_response(substep)``: how the bank and
+    the roll rate follow a command held over one sub-step. :meth:`integrate` does the
+    rest, the same for every such model: the turn rate ``(g / V) tan(phi)`` and the
+    position, sub-step by sub-step (:func:`turn_substep`).
     """
 
     autopilot: HeadingAutopilot
     gravity: float
     max_substep: float
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_gravity(self.gravity)
 
     @property
     def max_bank(self) -> float:
@@ -262,10 +267,6 @@ class CoordinatedTurn(BankToTurnModel):
     max_substep: float = quantity(0.005, unit="s", low=0.0, low_open=True)
     autopilot: HeadingAutopilot = field(default_factory=HeadingAutopilot)
     gravity: float = GRAVITY
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-        check_gravity(self.gravity)
 
     @property
     def name(self) -> str:

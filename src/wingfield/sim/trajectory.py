@@ -95,6 +95,17 @@ class Trajectory:
         return min(int(flying[-1]) + 1, self.time.size - 1)
 
     @property
+    def body_velocity(self) -> FloatArray:
+        """Velocities of all bodies, agents first, ``(T, N + M, 2)`` [m/s]."""
+        obstacles = np.array(
+            [obstacle.velocity for obstacle in self.scenario.obstacles], dtype=np.float64
+        ).reshape(1, self.n_obstacles, 2)
+        samples = self.time.size
+        return np.concatenate(
+            (self.velocity, np.broadcast_to(obstacles, (samples, self.n_obstacles, 2))), axis=1
+        )
+
+    @property
     def body_position(self) -> FloatArray:
         """Positions of all bodies, agents first, ``(T, N + M, 2)`` [m]."""
         return np.concatenate((self.position, self.obstacle_position), axis=1)

@@ -82,6 +82,20 @@ def plot_separation_histogram(
     return figure
 
 
+def _bin_index(values: NDArray[np.float64], edges: NDArray[np.float64]) -> NDArray[np.intp]:
+    """The bin of each value; values outside the edges fall in the first or last bin."""
+    index: NDArray[np.intp] = np.clip(
+        np.searchsorted(edges, values, side="right") - 1, 0, edges.size - 2
+    )
+    return index
+
+
+def _edges(values: NDArray[np.float64], bins: int) -> NDArray[np.float64]:
+    """``bins`` equal bins over the values' range (one of width 1 if they are all equal)."""
+    low, high = float(np.min(values)), float(np.max(values))
+    return np.linspace(low, high if high > low else low + 1.0, bins + 1)
+
+
 def binned_violation_rates(
     values: NDArray[np.float64], violated: NDArray[np.bool_], edges: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
@@ -96,7 +110,7 @@ def binned_violation_rates(
     >>> rates.tolist(), counts.tolist()
     ([1.0, 0.5], [1, 2])
     """
-    index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, edges.size - 2)
+    index = _bin_index(values, edges)
     counts = np.bincount(index, minlength=edges.size - 1)
     hits = np.bincount(index, weights=violated.astype(np.float64), minlength=edges.size - 1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -114,8 +128,7 @@ def plot_violation_rates(runs: Columns) -> Figure:
     for position, (column, label, bins) in enumerate(panels, start=1):
         axes = figure.add_subplot(1, 2, position)
         values = runs[column]
-        low, high = float(np.min(values)), float(np.max(values))
-        edges = np.linspace(low, high if high > low else low + 1.0, bins + 1)
+        edges = _edges(values, bins)
         for key, color, name in (
             ("unmitigated_violated", _PLAIN, "unmitigated"),
             ("violated", _AVOID, "with avoidance"),
@@ -128,13 +141,6 @@ def plot_violation_rates(runs: Columns) -> Figure:
         axes.grid(alpha=0.3)
     figure.axes[0].legend(fontsize=8)
     return figure
-
-
-def _bin_index(values: NDArray[np.float64], edges: NDArray[np.float64]) -> NDArray[np.intp]:
-    index: NDArray[np.intp] = np.clip(
-        np.searchsorted(edges, values, side="right") - 1, 0, edges.size - 2
-    )
-    return index
 
 
 def binned_violation_grid(
@@ -185,11 +191,6 @@ def binned_violation_grid(
         hits.reshape(shape).astype(np.int64),
         saved.reshape(shape).astype(np.int64),
     )
-
-
-def _edges(values: NDArray[np.float64], bins: int) -> NDArray[np.float64]:
-    low, high = float(np.min(values)), float(np.max(values))
-    return np.linspace(low, high if high > low else low + 1.0, bins + 1)
 
 
 def plot_violation_heat_maps(runs: Columns) -> Figure:
