@@ -481,7 +481,7 @@ def write(tmp_path: Path, name: str, text: str | bytes) -> Path:
         (
             "negative.toml",
             MINI.replace("goal = [400.0, 0.0]", "goal = [400.0, 0.0]\nairspeed_mps = -3.0"),
-            ["agents[0].airspeed_mps", "must be positive", "-3.0"],
+            ["agents[0].airspeed_mps", "must lie in (0, 1000] m/s", "-3.0"],
         ),
         (
             "radius.toml",

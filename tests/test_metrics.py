@@ -159,18 +159,19 @@ def test_count_reversals_honours_a_custom_dead_band() -> None:
 
 
 def test_pair_metrics_detects_an_intruder_crossing_between_samples() -> None:
-    # the agent flies east at 15 m/s; the intruder dives south at 400 m/s through the
-    # point the agent reaches at t = 0.25 s, half way through the first 0.5 s step
+    # the agent flies east at 15 m/s; the intruder dives south at 100 m/s through the
+    # point the agent reaches at t = 1.02 s, half way through a 0.04 s step (the longest
+    # the scenario allows): at the samples either side they are 2 m apart
     agent = straight_agent("uav1", (0.0, 0.0), (1000.0, 0.0))
     intruder = ObstacleSpec(
-        id="dart", position=(3.75, 100.0), velocity=(0.0, -400.0), protected_radius=5.0
+        id="dart", position=(15.3, 102.0), velocity=(0.0, -100.0), protected_radius=5.0
     )
-    trajectory = fly((agent,), (intruder,), duration=2.0, dt=0.5)
+    trajectory = fly((agent,), (intruder,), duration=2.0, dt=0.04)
     at_samples = np.hypot(*(trajectory.position[:, 0] - trajectory.obstacle_position[:, 0]).T)
-    assert at_samples.min() > 90.0
+    assert at_samples.min() > 2.0
     (pair,) = pair_metrics(trajectory)
     assert pair.min_distance == pytest.approx(0.0, abs=1e-6)
-    assert pair.time_of_min_distance == pytest.approx(0.25, abs=1e-6)
+    assert pair.time_of_min_distance == pytest.approx(1.02, abs=1e-6)
     assert pair.violated
 
 
@@ -406,7 +407,9 @@ def test_write_trajectory_csv_round_trip(tmp_path: Path) -> None:
         straight_agent("uav1", (0.0, 0.0), (300.0, 0.0)),
         straight_agent("uav2", (0.0, 400.0), (600.0, 400.0)),
     )
-    intruder = ObstacleSpec(id="intruder", position=(200.0, 200.0), velocity=(0.0, -5.0))
+    intruder = ObstacleSpec(
+        id="intruder", position=(200.0, 200.0), velocity=(0.0, -5.0), protected_radius=10.0
+    )
     trajectory = fly(agents, (intruder,))
     path = write_trajectory(trajectory, tmp_path / "sub" / "t.csv")
     assert path == tmp_path / "sub" / "t.csv"

@@ -325,12 +325,13 @@ def test_method_none_builds_a_law_without_repulsion(tmp_path: Path) -> None:
     assert agent.guidance.repulsion == NoRepulsion()
 
 
-def test_a_moving_obstacle_may_start_near_an_agent(tmp_path: Path) -> None:
+def test_a_moving_obstacle_may_not_start_on_an_agent(tmp_path: Path) -> None:
     text = edited("position = [0.0, 500.0]", "position = [0.0, 5.0]")
 
-    scenario = load_scenario(write(tmp_path, text))
+    error = load_error(write(tmp_path, text))
 
-    assert scenario.obstacles[1].position == (0.0, 5.0)
+    assert error.field == "agents[0].start"
+    assert "inside moving obstacle 'intruder' at t = 0: 5 m from its centre" in str(error)
 
 
 def test_parse_scenario_accepts_a_plain_dict() -> None:
@@ -628,7 +629,6 @@ def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> No
 @pytest.mark.parametrize(
     ("old", "new", "field", "value"),
     [
-        ("airspeed_mps = 15.0", "airspeed_mps = 0", "agents[0].airspeed_mps", 0),
         (
             "protected_radius_m = 30.0",
             "protected_radius_m = -1.5",

@@ -180,8 +180,9 @@ def test_moving_obstacles_fly_at_constant_velocity() -> None:
 
 
 def test_separation_is_measured_within_steps_not_only_at_samples() -> None:
-    # two unmitigated UAVs at 25 m/s cross head-on with a 1 s step; at every sample they
-    # are at least 25 m apart, yet they pass straight through each other
+    # two unmitigated UAVs at 25 m/s cross head-on with the longest step allowed (they
+    # close one protected radius a step); they meet half way between two samples, each
+    # 2.5 m apart, yet they pass straight through each other
     straight = build_law("none")
     agents = (
         AgentSpec(
@@ -194,16 +195,18 @@ def test_separation_is_measured_within_steps_not_only_at_samples() -> None:
         ),
         AgentSpec(
             id="b",
-            start=(975.0, 0.0),
+            start=(972.5, 0.0),
             goal=(-25.0, 0.0),
             airspeed=25.0,
             protected_radius=5.0,
             guidance=straight,
         ),
     )
-    trajectory = simulate(Scenario(name="cross", duration=60.0, dt=1.0, agents=agents))
+    scenario = Scenario(name="cross", duration=60.0, dt=0.1, agents=agents)
+    assert scenario.dt == pytest.approx(scenario.longest_step())
+    trajectory = simulate(scenario)
     samples = np.hypot(*(trajectory.position[:, 0] - trajectory.position[:, 1]).T)
-    assert samples.min() >= 24.9
+    assert samples.min() >= 2.49
     metrics = scenario_metrics(trajectory)
     assert metrics.pairs[0].min_distance < 1e-6
     assert metrics.violations == 1

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import unicodedata
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -50,6 +51,7 @@ __all__ = [
     "count",
     "declared_fields",
     "flag",
+    "hidden_character",
     "levels",
     "quantity",
     "span",
@@ -224,33 +226,70 @@ class Flag(Spec):
             raise FieldError(field, value, "must be true or false")
 
 
+#: Unicode categories a name may not hold: controls (NUL, escape, line breaks), format
+#: characters (the right-to-left override and other invisible direction marks),
+#: surrogates, private-use and unassigned code points.
+_HIDDEN_CATEGORIES = frozenset({"Cc", "Cf", "Cs", "Co", "Cn"})
+
+
+def hidden_character(value: str, *, allowed: str = "") -> str | None:
+    r"""The first character of ``value`` that prints as nothing or rearranges the text
+    around it (``"U+202E at 3"``), or ``None``; characters of ``allowed`` pass.
+
+    Examples
+    --------
+    >>> hidden_character("uav\u202e1")
+    'U+202E at 3'
+    >>> hidden_character("line one\nline two", allowed="\n\t") is None
+    True
+    """
+    for index, character in enumerate(value):
+        if character in allowed:
+            continue
+        if unicodedata.category(character) in _HIDDEN_CATEGORIES:
+            return f"U+{ord(character):04X} at {index}"
+    return None
+
+
 @dataclass(frozen=True)
 class Text(Spec):
-    """A string, not empty (nor only white space) when ``required``."""
+    """A string, not empty (nor only white space) when ``required``, with no control or
+    invisible formatting character (tabs and line breaks only where ``multiline``)."""
 
     required: bool = True
+    multiline: bool = False
 
     def check(self, field: str, value: Any) -> None:
-        """A string, and not blank if required."""
+        """A string, not blank if required, holding only printable characters."""
         if not isinstance(value, str):
             raise FieldError(field, value, "must be a string")
         if self.required and not value.strip():
             raise FieldError(field, value, "must not be empty")
+        hidden = hidden_character(value, allowed="\n\t" if self.multiline else "")
+        if hidden is not None:
+            raise FieldError(
+                field, value, f"must not hold control or formatting characters ({hidden})"
+            )
 
 
 @dataclass(frozen=True)
 class Vector(Spec):
-    """Two finite numbers ``(x, y)`` in ``unit``."""
+    """Two finite numbers ``(x, y)`` in ``unit``, each of magnitude at most ``limit``."""
 
     unit: str = "m"
+    limit: float = math.inf
 
     def check(self, field: str, value: Any) -> None:
-        """A pair of finite numbers."""
+        """A pair of finite numbers within the limit."""
         if not isinstance(value, tuple | list) or len(value) != 2:
             raise FieldError(field, value, "must have 2 components (x, y)")
         for component in value:
             if not _is_number(component) or not math.isfinite(component):
                 raise FieldError(field, value, "must have 2 finite components")
+        if any(abs(component) > self.limit for component in value):
+            raise FieldError(
+                field, value, f"must have components within +-{self.limit:g} {self.unit}"
+            )
 
 
 @dataclass(frozen=True)
@@ -348,14 +387,17 @@ def flag(default: bool) -> Any:
     return _declared(default, Flag())
 
 
-def text(default: Any = dataclasses.MISSING, *, required: bool = True) -> Any:
-    """A dataclass field holding a string (not blank when ``required``)."""
-    return _declared(default, Text(required))
+def text(
+    default: Any = dataclasses.MISSING, *, required: bool = True, multiline: bool = False
+) -> Any:
+    """A dataclass field holding a string (not blank when ``required``; tabs and line
+    breaks only when ``multiline``)."""
+    return _declared(default, Text(required, multiline))
 
 
-def vector(default: Any = dataclasses.MISSING, *, unit: str = "m") -> Any:
-    """A dataclass field holding a 2-vector ``(x, y)``."""
-    return _declared(default, Vector(unit))
+def vector(default: Any = dataclasses.MISSING, *, unit: str = "m", limit: float = math.inf) -> Any:
+    """A dataclass field holding a 2-vector ``(x, y)``, components within ``limit``."""
+    return _declared(default, Vector(unit, limit))
 
 
 def span(

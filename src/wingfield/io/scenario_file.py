@@ -596,7 +596,8 @@ def read_text_file(path: Path, source: str) -> str:
             raise ScenarioError(source, "", "is a directory, not a scenario file") from None
         raise ScenarioError(source, "", f"cannot read file: {error.strerror or error}") from None
     try:
-        return raw.decode("utf-8")
+        # a byte-order mark is a UTF-8 signature some editors write, not part of the text
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as error:
         raise ScenarioError(
             source, "", f"not UTF-8 text (byte {error.start}): not a TOML file"

@@ -23,11 +23,13 @@ from wingfield.models.registry import build_vehicle, vehicle_entry, vehicle_with
 from wingfield.validation import FieldError, check_fields, quantity, text, vector
 
 __all__ = [
+    "COORDINATE_LIMIT",
     "DEFAULT_AGENT_RADIUS",
     "DEFAULT_AIRSPEED",
     "DEFAULT_DT",
     "MAX_STEPS",
     "MIN_GOAL_RADIUS",
+    "SPEED_LIMIT",
     "AgentSpec",
     "ObstacleSpec",
     "Scenario",
@@ -47,6 +49,11 @@ MIN_GOAL_RADIUS = 10.0
 
 #: The most steps a scenario may last.
 MAX_STEPS = 1e9
+#: The largest coordinate of a position [m]: 1000 km from the origin of the local ENU
+#: frame, beyond which a flat local frame stops meaning anything.
+COORDINATE_LIMIT = 1e6
+#: The largest speed of a body, per component of a velocity and as an airspeed [m/s].
+SPEED_LIMIT = 1e3
 
 
 def default_goal_radius(vehicle: VehicleModel, airspeed: float) -> float:
@@ -99,9 +106,10 @@ class AgentSpec:
     id : str
         Unique name.
     start, goal : tuple of float
-        ENU positions [m].
+        ENU positions [m], each coordinate within :data:`COORDINATE_LIMIT`.
     airspeed : float
-        [m/s], positive and constant (default :data:`DEFAULT_AIRSPEED`).
+        [m/s], positive, at most :data:`SPEED_LIMIT` and constant (default
+        :data:`DEFAULT_AIRSPEED`).
     protected_radius : float
         ``b`` that the others' fields use for this UAV [m], positive (default
         :data:`DEFAULT_AGENT_RADIUS`).
@@ -116,9 +124,11 @@ class AgentSpec:
     """
 
     id: str = text()
-    start: tuple[float, float] = vector()
-    goal: tuple[float, float] = vector()
-    airspeed: float = quantity(DEFAULT_AIRSPEED, unit="m/s", low=0.0, low_open=True)
+    start: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
+    goal: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
+    airspeed: float = quantity(
+        DEFAULT_AIRSPEED, unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+    )
     protected_radius: float = quantity(DEFAULT_AGENT_RADIUS, unit="m", low=0.0, low_open=True)
     course: float | None = quantity(None, unit="rad", file_name="heading", optional=True)
     goal_radius: float | None = quantity(None, unit="m", low=0.0, low_open=True, optional=True)
@@ -161,17 +171,17 @@ class ObstacleSpec:
     id : str
         Unique name.
     position : tuple of float
-        ENU position at time zero [m].
+        ENU position at time zero [m], each coordinate within :data:`COORDINATE_LIMIT`.
     velocity : tuple of float
-        [m/s]; zero for a static obstacle.
+        [m/s], each component within :data:`SPEED_LIMIT`; zero for a static obstacle.
     protected_radius : float
-        ``b`` of its field [m], positive; 10 m by default (scenario files require it).
+        ``b`` of its field [m], positive; required, as in scenario files.
     """
 
     id: str = text()
-    position: tuple[float, float] = vector()
-    velocity: tuple[float, float] = vector((0.0, 0.0), unit="m/s")
-    protected_radius: float = quantity(10.0, unit="m", low=0.0, low_open=True)
+    position: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
+    velocity: tuple[float, float] = vector((0.0, 0.0), unit="m/s", limit=SPEED_LIMIT)
+    protected_radius: float = quantity(unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -187,7 +197,8 @@ class Scenario:
     """One encounter: agents, obstacles, how long and how finely to fly it.
 
     Besides each field's own constraints, a scenario's ids are unique, its ``dt`` does not
-    exceed its duration, and no agent starts or ends inside a static obstacle or starts
+    exceed its duration nor :meth:`longest_step`, no agent starts inside an obstacle
+    (a moving one where it is at t = 0) or ends inside a static one, and none starts
     closer to another than the larger of their protected radii.
 
     Parameters
@@ -208,7 +219,7 @@ class Scenario:
     agents: tuple[AgentSpec, ...] = ()
     obstacles: tuple[ObstacleSpec, ...] = ()
     dt: float = quantity(DEFAULT_DT, unit="s", low=0.0, low_open=True)
-    description: str = text("", required=False)
+    description: str = text("", required=False, multiline=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -224,6 +235,7 @@ class Scenario:
                 f"{MAX_STEPS:.0e}",
             )
         self._check_ids()
+        self._check_step()
         self._check_geometry()
 
     def recorded_samples(self) -> float:
@@ -239,8 +251,36 @@ class Scenario:
                 raise FieldError(f"{path}.id", body_id, f"repeats the id of {seen[body_id]}")
             seen[body_id] = path
 
+    def longest_step(self) -> float:
+        """The longest ``dt`` that samples every encounter of this scenario [s].
+
+        Two bodies closing at their top speeds cover at most the smallest protected
+        radius in one step, so a pass through a protected disc is seen in at least one
+        sample; and a UAV covers at most its goal radius, so it cannot step over its goal.
+        """
+        speeds = [agent.airspeed for agent in self.agents]
+        speeds += [math.hypot(*obstacle.velocity) for obstacle in self.obstacles]
+        fastest = int(np.argmax(speeds[: len(self.agents)]))
+        others = speeds[:fastest] + speeds[fastest + 1 :]
+        closing = speeds[fastest] + max(others, default=0.0)
+        radius = float(self.body_radii().min())
+        limits = [radius / closing]
+        limits += [agent.resolved_goal_radius() / agent.airspeed for agent in self.agents]
+        return min(limits)
+
+    def _check_step(self) -> None:
+        longest = self.longest_step()
+        if self.dt > longest:
+            raise FieldError(
+                "dt",
+                self.dt,
+                f"is too long a step for this scenario's speeds and radii: at most "
+                f"{longest:.3g} s, so that two bodies closing at full speed cover no more "
+                "than the smallest protected radius, and a UAV no more than its goal "
+                "radius, in one step",
+            )
+
     def _check_geometry(self) -> None:
-        static = [obstacle for obstacle in self.obstacles if obstacle.static]
         ends = np.array([(agent.start, agent.goal) for agent in self.agents], dtype=np.float64)
         for number, agent in enumerate(self.agents):
             reach = agent.resolved_goal_radius()
@@ -252,20 +292,24 @@ class Scenario:
                     f"lies {apart:.3g} m from the start, within the goal radius {reach:.3g} m: "
                     "the UAV would arrive before it flies",
                 )
-        if static:
-            centres = np.array([obstacle.position for obstacle in static], dtype=np.float64)
-            radii = np.array([obstacle.protected_radius for obstacle in static])
-            # (agent, start or goal, obstacle), searched in that order for the first inside
+        if self.obstacles:
+            centres = np.array([obstacle.position for obstacle in self.obstacles], dtype=float)
+            radii = np.array([obstacle.protected_radius for obstacle in self.obstacles])
+            # (agent, start or goal, obstacle), searched in that order for the first inside;
+            # a moving obstacle only where it is at t = 0, at the starts
             gap = np.hypot(*np.moveaxis(ends[:, :, None] - centres, -1, 0))
             inside = gap < radii
+            inside[:, 1] &= np.array([obstacle.static for obstacle in self.obstacles])
             if inside.any():
                 index, which, hit = np.unravel_index(int(np.argmax(inside)), inside.shape)
-                obstacle = static[hit]
+                obstacle = self.obstacles[hit]
                 key = ("start", "goal")[which]
+                kind = "static obstacle" if obstacle.static else "moving obstacle"
+                when = "" if obstacle.static else " at t = 0"
                 raise FieldError(
                     f"agents[{index}].{key}",
                     list(getattr(self.agents[index], key)),
-                    f"lies inside static obstacle {obstacle.id!r}: {gap[index, which, hit]:.3g} m "
+                    f"lies inside {kind} {obstacle.id!r}{when}: {gap[index, which, hit]:.3g} m "
                     f"from its centre, protected radius {obstacle.protected_radius:.3g} m",
                 )
         if len(self.agents) < 2:
