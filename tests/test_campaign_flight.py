@@ -24,6 +24,7 @@ from wingfield.campaign import (
 )
 from wingfield.campaign.runs import engine_of
 from wingfield.campaign.sampling import BatchSetup
+from wingfield.campaign.spec import MAX_LATENCY
 from wingfield.guidance import GuidanceLaw, build_law, with_changes
 from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
@@ -389,8 +390,8 @@ def test_latency_noise_and_dropouts_change_the_flight_but_stay_finite() -> None:
 
 
 def test_a_track_that_never_arrives_means_no_avoidance() -> None:
-    # latency beyond the run: the intruder is never seen, as if unmitigated
-    blind = _one_run(FaultSpec(latency=(1000.0,)))
+    # latency beyond the run (the longest a fault may have): the intruder is never seen
+    blind = _one_run(FaultSpec(latency=(MAX_LATENCY,)))
     spec = CampaignSpec(name="x", runs=1, seed=3, encounter=PairwiseEncounter(**SHORT))
     setup = sample_batch(spec, ids(1))
     setup = with_rows(

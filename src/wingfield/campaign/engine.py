@@ -62,15 +62,17 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _in_process(spec: CampaignSpec, pending: list[int]) -> Iterator[tuple[int, Columns]]:
+def _in_process(spec: CampaignSpec, pending: Iterator[int]) -> Iterator[tuple[int, Columns]]:
     for index in pending:
         yield index, run_batch(spec, index)
 
 
-def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tuple[int, Columns]]:
+def _local(
+    spec: CampaignSpec, pending: Iterator[int], workers: int
+) -> Iterator[tuple[int, Columns]]:
     # a bounded number of batches in flight keeps memory flat for huge campaigns
     with worker_pool(workers) as pool:
-        queue = iter(pending)
+        queue = pending
         running: dict[Future[Columns], int] = {}
 
         def top_up() -> None:
@@ -94,8 +96,13 @@ def _local(spec: CampaignSpec, pending: list[int], workers: int) -> Iterator[tup
             raise
 
 
+#: Batches a Dask scheduler holds at a time: enough to keep a cluster busy, few enough
+#: that a campaign of a million batches is never listed whole.
+DASK_BATCHES_IN_FLIGHT = 256
+
+
 def _dask(
-    spec: CampaignSpec, pending: list[int], address: str, timeout: float
+    spec: CampaignSpec, pending: Iterator[int], address: str, timeout: float
 ) -> Iterator[tuple[int, Columns]]:
     try:
         distributed: Any = import_module("distributed")
@@ -109,16 +116,24 @@ def _dask(
         raise ValueError(f"--scheduler {address}: cannot connect ({error})") from None
     try:
         remote_spec = client.scatter(spec, broadcast=True)
-        futures = [
-            client.submit(
-                run_batch, remote_spec, index, pure=False, key=f"wingfield-batch-{index}"
-            )
-            for index in pending
-        ]
-        indices = {future.key: index for future, index in zip(futures, pending, strict=True)}
-        for future in distributed.as_completed(futures):
-            yield indices[future.key], future.result()
+        completed = distributed.as_completed()
+        indices: dict[str, int] = {}
+
+        def submit_next() -> None:
+            index = next(pending, None)
+            if index is not None:
+                key = f"wingfield-batch-{index}"
+                indices[key] = index
+                completed.add(client.submit(run_batch, remote_spec, index, pure=False, key=key))
+
+        for _ in range(DASK_BATCHES_IN_FLIGHT):
+            submit_next()
+        for future in completed:
+            result = future.result()
+            index = indices.pop(future.key)
             future.release()
+            submit_next()
+            yield index, result
     finally:
         client.close()
 
@@ -161,7 +176,8 @@ def run_campaign(
         raise ValueError(f"--workers must be at least 1, got {workers}")
     prepare_folder(folder, spec, resume=resume)
     done = completed_batches(folder, spec)
-    pending = [index for index in range(spec.n_batches) if index not in done]
+    # the batches left, generated as they are handed out: never a list of a million
+    pending = (index for index in range(spec.n_batches) if index not in done)
     finished = sum(len(range(*spec.batch_range(index))) for index in done)
     if progress is not None:
         progress(finished, spec.runs)
@@ -169,7 +185,7 @@ def run_campaign(
         results = _dask(spec, pending, scheduler, connect_timeout)
     else:
         count = workers or default_workers()
-        count = min(count, max(1, len(pending)))
+        count = min(count, max(1, spec.n_batches - len(done)))
         results = _in_process(spec, pending) if count == 1 else _local(spec, pending, count)
     flown = 0
     for index, columns in results:

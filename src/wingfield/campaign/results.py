@@ -97,13 +97,13 @@ def prepare_folder(out: Path, spec: CampaignSpec, *, resume: bool) -> None:
 def completed_batches(out: Path, spec: CampaignSpec) -> set[int]:
     """Indices of the batches whose part file is in place."""
     done = set()
-    ranges = {spec.batch_range(index): index for index in range(spec.n_batches)}
     for path in (out / RUNS_FOLDER).glob("part-*.parquet"):
         match = _PART.match(path.name)
         if match is None:
             continue
-        index = ranges.get((int(match.group(1)), int(match.group(2))))
-        if index is not None:
+        start, stop = int(match.group(1)), int(match.group(2))
+        index, offset = divmod(start, spec.batch_size)
+        if offset == 0 and index < spec.n_batches and spec.batch_range(index) == (start, stop):
             done.add(index)
     return done
 

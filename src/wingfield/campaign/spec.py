@@ -18,6 +18,7 @@ from wingfield.guidance.registry import build_law, law_values
 from wingfield.metrics.avoidability import DEFAULT_SENSING_RANGE
 from wingfield.models.protocol import VehicleModel
 from wingfield.models.registry import build_vehicle, vehicle_values
+from wingfield.sim.scenario import COORDINATE_LIMIT, SPEED_LIMIT
 from wingfield.validation import (
     FieldError,
     check_fields,
@@ -35,12 +36,26 @@ __all__ = [
     "DEFAULT_VOLUMES",
     "INTRUDER_KINDS",
     "MAX_BATCHES",
+    "MAX_CAMPAIGN_AGENTS",
+    "MAX_ENCOUNTER_TIME",
+    "MAX_LATENCY",
     "MAX_RUNS",
+    "MAX_UPDATE_RATE",
     "CampaignSpec",
     "FaultSpec",
     "MultiEncounter",
     "PairwiseEncounter",
 ]
+
+#: The longest time to the closest approach, and after it, that an encounter may sample [s].
+MAX_ENCOUNTER_TIME = 3600.0
+#: The most UAVs of a multi-UAV encounter: each adds five columns to every row, and its
+#: start is drawn clear of all the others'.
+MAX_CAMPAIGN_AGENTS = 100
+#: The longest surveillance latency a fault may sample [s].
+MAX_LATENCY = 60.0
+#: The highest surveillance update rate a fault may sample [Hz].
+MAX_UPDATE_RATE = 1000.0
 
 #: Runs flown together in one batch (and written to one part file).
 DEFAULT_BATCH_SIZE = 4000
@@ -56,7 +71,10 @@ class PairwiseEncounter:
     """One own UAV and one intruder, placed so that unmitigated they miss by a set distance.
 
     Each ``(lo, hi)`` pair is sampled uniformly per run (``lo == hi`` fixes the value).
-    Angles are in radians, distances in metres, speeds in m/s, times in seconds.
+    Angles are in radians, distances in metres, speeds in m/s, times in seconds; speeds
+    are at most :data:`~wingfield.sim.scenario.SPEED_LIMIT`, distances at most
+    :data:`~wingfield.sim.scenario.COORDINATE_LIMIT` and times at most
+    :data:`MAX_ENCOUNTER_TIME`.
 
     Parameters
     ----------
@@ -84,14 +102,28 @@ class PairwiseEncounter:
     """
 
     intruder: str = choice("non-cooperative", INTRUDER_KINDS)
-    own_airspeed: tuple[float, float] = span((12.0, 25.0), unit="m/s", low=0.0, low_open=True)
-    intruder_airspeed: tuple[float, float] = span((10.0, 30.0), unit="m/s", low=0.0, low_open=True)
+    own_airspeed: tuple[float, float] = span(
+        (12.0, 25.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+    )
+    intruder_airspeed: tuple[float, float] = span(
+        (10.0, 30.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+    )
     crossing_angle: tuple[float, float] = span((0.0, math.pi), unit="rad", low=0.0, high=math.pi)
-    miss_distance: tuple[float, float] = span((0.0, 100.0), unit="m", low=0.0)
-    time_to_cpa: tuple[float, float] = span((30.0, 60.0), unit="s", low=0.0, low_open=True)
-    protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
-    time_after_cpa: float = quantity(20.0, unit="s", low=0.0, low_open=True)
-    sensing_range: float = quantity(DEFAULT_SENSING_RANGE, unit="m", low=0.0, low_open=True)
+    miss_distance: tuple[float, float] = span(
+        (0.0, 100.0), unit="m", low=0.0, high=COORDINATE_LIMIT
+    )
+    time_to_cpa: tuple[float, float] = span(
+        (30.0, 60.0), unit="s", low=0.0, high=MAX_ENCOUNTER_TIME, low_open=True
+    )
+    protected_radius: float = quantity(
+        30.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
+    time_after_cpa: float = quantity(
+        20.0, unit="s", low=0.0, high=MAX_ENCOUNTER_TIME, low_open=True
+    )
+    sensing_range: float = quantity(
+        DEFAULT_SENSING_RANGE, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
     avoidability: bool = flag(False)
 
     def __post_init__(self) -> None:
@@ -120,7 +152,7 @@ class MultiEncounter:
     Parameters
     ----------
     agents : int
-        Number of UAVs, at least 2.
+        Number of UAVs, from 2 to :data:`MAX_CAMPAIGN_AGENTS`.
     area : float
         Side of the square, centred on the origin [m].
     airspeed : tuple of float
@@ -133,10 +165,14 @@ class MultiEncounter:
         Goals closer than this to their start are redrawn [m]; no more than ``area``.
     """
 
-    agents: int = count(4, low=2)
-    area: float = quantity(2000.0, unit="m", low=0.0, low_open=True)
-    airspeed: tuple[float, float] = span((12.0, 25.0), unit="m/s", low=0.0, low_open=True)
-    protected_radius: float = quantity(30.0, unit="m", low=0.0, low_open=True)
+    agents: int = count(4, low=2, high=MAX_CAMPAIGN_AGENTS)
+    area: float = quantity(2000.0, unit="m", low=0.0, high=2.0 * COORDINATE_LIMIT, low_open=True)
+    airspeed: tuple[float, float] = span(
+        (12.0, 25.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+    )
+    protected_radius: float = quantity(
+        30.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
     min_start_separation: float = quantity(200.0, unit="m", low=0.0)
     min_path_length: float = quantity(1000.0, unit="m", low=0.0, low_open=True)
 
@@ -198,9 +234,9 @@ class FaultSpec:
         Probability that a report is lost, in [0, 1).
     """
 
-    position_noise: tuple[float, ...] = levels((0.0,), unit="m", low=0.0)
-    latency: tuple[float, ...] = levels((0.0,), unit="s", low=0.0)
-    update_rate: tuple[float, ...] = levels((0.0,), unit="Hz", low=0.0)
+    position_noise: tuple[float, ...] = levels((0.0,), unit="m", low=0.0, high=COORDINATE_LIMIT)
+    latency: tuple[float, ...] = levels((0.0,), unit="s", low=0.0, high=MAX_LATENCY)
+    update_rate: tuple[float, ...] = levels((0.0,), unit="Hz", low=0.0, high=MAX_UPDATE_RATE)
     dropout_probability: tuple[float, ...] = levels((0.0,), low=0.0, high=1.0, high_open=True)
 
     def __post_init__(self) -> None:
@@ -287,6 +323,7 @@ class CampaignSpec:
                 "none",
                 "must not be 'none': every run is also flown unmitigated for comparison",
             )
+        self._check_step()
         if self.runs > MAX_RUNS:
             raise FieldError("runs", self.runs, f"must be at most {MAX_RUNS:.0e}")
         if self.n_batches > MAX_BATCHES:
@@ -304,6 +341,24 @@ class CampaignSpec:
                 raise FieldError("volumes", volume_name, "must have non-empty names")
             if not (math.isfinite(radius) and radius > 0.0):
                 raise FieldError(f"volumes.{volume_name}", radius, "must be a positive radius")
+
+    def _check_step(self) -> None:
+        """Two bodies closing at their top speeds cover at most the protected radius in
+        one step (the rule of :meth:`~wingfield.sim.scenario.Scenario.longest_step`)."""
+        encounter = self.encounter
+        if isinstance(encounter, PairwiseEncounter):
+            closing = encounter.own_airspeed[1] + encounter.intruder_airspeed[1]
+        else:
+            closing = 2.0 * encounter.airspeed[1]
+        longest = encounter.protected_radius / closing
+        if self.dt > longest:
+            raise FieldError(
+                "dt",
+                self.dt,
+                f"is too long a step for the encounter's speeds: at most {longest:.3g} s, so "
+                f"that two bodies closing at {closing:g} m/s cover no more than the protected "
+                f"radius ({encounter.protected_radius:g} m) in one step",
+            )
 
     @property
     def n_batches(self) -> int:
