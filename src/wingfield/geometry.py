@@ -41,14 +41,29 @@ REVERSAL_TIE = 1e-9
 def as_vectors(value: ArrayLike, name: str) -> FloatArray:
     """Return ``value`` as a float64 array whose trailing axis has length 2.
 
+    Every public function of the package that takes vectors reads them through this, so
+    NaN or infinity in an input is refused where it enters, never turned into a silent
+    zero or carried into a command.
+
     Raises
     ------
     ValueError
-        If the trailing axis is not of length 2.
+        If the trailing axis is not of length 2, or a component is NaN or infinite
+        (naming ``name``, the first such index and its value).
+
+    Examples
+    --------
+    >>> as_vectors([[0.0, 1.0], [float("nan"), 2.0]], "rel_pos")
+    Traceback (most recent call last):
+    ...
+    ValueError: rel_pos must be finite, got nan at index (1, 0)
     """
     array = np.asarray(value, dtype=np.float64)
     if array.ndim == 0 or array.shape[-1] != 2:
         raise ValueError(f"{name} must have a trailing axis of length 2, got shape {array.shape}")
+    if not np.isfinite(array).all():
+        where = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise ValueError(f"{name} must be finite, got {array[where]} at index {where}")
     return array
 
 

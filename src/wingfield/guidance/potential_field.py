@@ -28,7 +28,7 @@ import numpy as np
 from wingfield.geometry import FloatArray, as_vectors, norm
 from wingfield.guidance.attraction import Attraction
 from wingfield.guidance.confidence import ForceDirection, TurnConfidence
-from wingfield.guidance.protocol import GuidanceCommand, Observation
+from wingfield.guidance.protocol import GuidanceCommand, Observation, check_observation
 from wingfield.guidance.repulsion import CauchyRepulsion, KhatibRepulsion, NoRepulsion
 
 __all__ = ["PotentialFieldLaw", "course_command"]
@@ -85,6 +85,7 @@ class PotentialFieldLaw:
 
     def forces(self, observation: Observation) -> tuple[FloatArray, FloatArray]:
         """The net force on each UAV and its attraction part, both ``(..., 2)``."""
+        check_observation(observation)
         position = as_vectors(observation.position, "position")
         velocity = as_vectors(observation.velocity, "velocity")
         bodies = as_vectors(observation.body_position, "body_position")

@@ -24,13 +24,14 @@ from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from wingfield.geometry import BoolArray, FloatArray, wrap_angle
+from wingfield.geometry import BoolArray, FloatArray, as_vectors, wrap_angle
 
 __all__ = [
     "GuidanceCommand",
     "GuidanceLaw",
     "Observation",
     "check_guidance_law",
+    "check_observation",
     "memory_shapes",
 ]
 
@@ -103,6 +104,23 @@ class GuidanceLaw(Protocol):
         """The commands of one step and the memory for the next (``dt`` [s]: how long
         the commands will be held)."""
         ...  # pragma: no cover
+
+
+def check_observation(observation: Observation) -> None:
+    """Refuse an observation that holds NaN or infinity, in any field a law might read
+    (every law calls this first: a non-finite input is an error, never a silent zero).
+
+    Raises
+    ------
+    ValueError
+        Naming the field, the first bad index and its value.
+    """
+    for name in ("position", "velocity", "goal", "path_start", "body_position", "body_velocity"):
+        as_vectors(getattr(observation, name), name)
+    radius = np.asarray(observation.body_radius, dtype=np.float64)
+    if not np.isfinite(radius).all():
+        where = tuple(int(i) for i in np.argwhere(~np.isfinite(radius))[0])
+        raise ValueError(f"body_radius must be finite, got {radius[where]} at index {where}")
 
 
 def memory_shapes(memory: tuple[Any, ...]) -> list[tuple[int, ...]]:

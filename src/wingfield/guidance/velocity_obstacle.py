@@ -37,7 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from wingfield.geometry import FloatArray, as_vectors, wrap_angle
-from wingfield.guidance.protocol import GuidanceCommand, Observation
+from wingfield.guidance.protocol import GuidanceCommand, Observation, check_observation
 from wingfield.validation import check_fields, count, quantity
 
 __all__ = ["NoMemory", "VelocityObstacle", "VelocityObstacleLaw", "candidate_offsets"]
@@ -155,6 +155,7 @@ class VelocityObstacleLaw:
             [rad], in the order of :func:`candidate_offsets`.
         cost : ndarray, shape (..., C)
         """
+        check_observation(observation)
         parameters = self.avoidance
         position = as_vectors(observation.position, "position")
         velocity = as_vectors(observation.velocity, "velocity")

@@ -90,10 +90,36 @@ def onboard_command(
     (float, float, float)
         The new memory: the bank command [rad] to send now, first, and the force
         direction; pass it whole to the next call.
+
+    Raises
+    ------
+    ValueError
+        When the own state, the goal or a body holds NaN or infinity (the memory may
+        hold NaN: :data:`NO_MEMORY`).
     """
     law = records[0].law
     autopilot = records[0].autopilot
     x, y, course, airspeed = own
+    if not (
+        math.isfinite(x)
+        and math.isfinite(y)
+        and math.isfinite(course)
+        and math.isfinite(airspeed)
+        and math.isfinite(goal[0])
+        and math.isfinite(goal[1])
+    ):
+        raise ValueError("onboard_command: the own state and the goal must be finite")
+    for body in range(body_radius.shape[0]):
+        if not (
+            math.isfinite(body_position[body, 0])
+            and math.isfinite(body_position[body, 1])
+            and math.isfinite(body_velocity[body, 0])
+            and math.isfinite(body_velocity[body, 1])
+            and math.isfinite(body_radius[body])
+        ):
+            raise ValueError(
+                "onboard_command: every body's position, velocity and radius must be finite"
+            )
     motion = Motion(x, y, airspeed * math.cos(course), airspeed * math.sin(course))
     pull_x, pull_y = attraction_force(motion, goal[0], goal[1], law)
     force_x = pull_x
