@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from wingfield.commands.common import (
+    Progress,
     check_output_folder,
     prepare_kernels,
     require_extra,
@@ -19,8 +20,6 @@ __all__ = ["add_parser"]
 
 
 def _command_campaign(arguments: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from wingfield.campaign import run_campaign
     from wingfield.campaign.runs import engine_of
     from wingfield.io.campaign_file import load_campaign
@@ -36,25 +35,14 @@ def _command_campaign(arguments: argparse.Namespace) -> int:
     if engine_of(spec) == "compiled":
         # once, here, before the workers start: they load the kernels from the cache
         prepare_kernels(("step",))
-    with tqdm(
-        total=spec.runs,
-        desc=spec.name,
-        unit="run",
-        disable=None if not arguments.json else True,
-        file=sys.stderr,
-        smoothing=0.1,
-    ) as bar:
-
-        def advance(done: int, total: int) -> None:
-            bar.update(done - bar.n)
-
+    with Progress(spec.runs, spec.name, "run", enabled=not arguments.json) as progress:
         outcome = run_campaign(
             spec,
             arguments.out,
             workers=arguments.workers,
             scheduler=arguments.scheduler,
             resume=arguments.resume,
-            progress=advance,
+            progress=progress.update_to,
         )
     summary = outcome.summary
     if arguments.json:

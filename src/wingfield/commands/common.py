@@ -17,7 +17,7 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:
     from wingfield.metrics import ScenarioMetrics
@@ -26,6 +26,7 @@ if TYPE_CHECKING:
 __all__ = [
     "EXIT_BAD_INPUT",
     "InputError",
+    "Progress",
     "check_output_file",
     "check_output_folder",
     "file_stem",
@@ -47,8 +48,129 @@ EXIT_BAD_INPUT = 2
 ANNOUNCE_AFTER_S = 5.0
 
 
+#: How often a wait reports itself in plain lines when standard error is no terminal [s].
+PLAIN_PROGRESS_INTERVAL_S = 10.0
+
+
 class InputError(Exception):
     """A problem with what the user asked for; printed as one line, exit code 2."""
+
+
+class Progress:
+    """How far one long wait has come, on standard error.
+
+    On a terminal, a progress bar (tqdm) that clears itself when done. Otherwise (a log
+    file, a pipe, CI) plain lines, ``reproduce: 12/76 flights (16%), 31 s``, at most
+    every ``interval`` seconds and once at the end if any was printed or the wait took
+    longer than ``interval``: no carriage returns, no flood.
+
+    Parameters
+    ----------
+    total : int
+        Units of work; may be given later, with :meth:`update_to`.
+    description : str
+        What is waited for, the start of each line.
+    unit : str
+        The unit counted (``"step"``, ``"run"``), pluralised with an ``s``.
+    enabled : bool
+        ``False``: report nothing.
+    interval : float
+        Least time between two plain lines [s].
+    final_line : bool
+        End with a plain line however short the wait (one already announced).
+    stream : text stream, optional
+        Where to report (default: standard error).
+    """
+
+    def __init__(
+        self,
+        total: int,
+        description: str,
+        unit: str,
+        *,
+        enabled: bool = True,
+        interval: float = PLAIN_PROGRESS_INTERVAL_S,
+        final_line: bool = False,
+        stream: TextIO | None = None,
+    ) -> None:
+        self.total = total
+        self.description = description
+        self.unit = unit
+        self.enabled = enabled
+        self.interval = interval
+        self.final_line = final_line
+        self.stream = stream if stream is not None else sys.stderr
+        self.done = 0
+        self._start = time.monotonic()
+        self._last_line = self._start
+        self._lines = 0
+        self._finished = False
+        self._bar: Any = None
+
+    def __enter__(self) -> Progress:
+        self._start = self._last_line = time.monotonic()
+        if self.enabled and _is_terminal(self.stream):
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=self.total or None,
+                desc=self.description,
+                unit=self.unit,
+                file=self.stream,
+                leave=False,
+                smoothing=0.1,
+            )
+        return self
+
+    def update_to(self, done: int, total: int | None = None) -> None:
+        """``done`` units of ``total`` (default: the total given before) are finished."""
+        if total is not None and total != self.total:
+            self.total = total
+            if self._bar is not None:
+                self._bar.reset(total=total)
+                self._bar.update(self.done)
+        if self._bar is not None:
+            self._bar.update(done - self.done)
+        self.done = done
+        now = time.monotonic()
+        if self.total and done >= self.total:
+            self._finish()
+        elif self._bar is None and self.enabled and now - self._last_line >= self.interval:
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        share = f" ({100.0 * self.done / self.total:.0f}%)" if self.total else ""
+        total = f"/{self.total}" if self.total else ""
+        print(
+            f"{self.description}: {self.done}{total} {self.unit}s{share}, "
+            f"{now - self._start:.0f} s",
+            file=self.stream,
+            flush=True,
+        )
+        self._last_line = now
+        self._lines += 1
+
+    def _finish(self) -> None:
+        """Clear the bar, or print the last plain line, once."""
+        if self._finished:
+            return
+        self._finished = True
+        if self._bar is not None:
+            self._bar.close()
+            return
+        now = time.monotonic()
+        if self.enabled and (self.final_line or self._lines or now - self._start >= self.interval):
+            self._line(now)
+
+    def __exit__(self, *exception: object) -> None:
+        self._finish()
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
 
 
 def check_output_folder(path: str | os.PathLike[str], option: str = "--out") -> Path:
@@ -151,15 +273,13 @@ def _announce(pending: Any, total: int, finished: Any) -> None:
         time.sleep(0.05)
     if not pending():
         return
-    from tqdm import tqdm
-
-    print("compiling kernels, first run only", file=sys.stderr, flush=True)
-    with tqdm(total=total, desc="kernels", unit="family", file=sys.stderr, leave=False) as bar:
+    families = f"{total} famil{'y' if total == 1 else 'ies'}"
+    print(f"compiling kernels, first run only ({families})", file=sys.stderr, flush=True)
+    with Progress(total, "compiling kernels", "family", final_line=True) as progress:
         while pending():
             time.sleep(0.5)
-            bar.update(finished() - bar.n)
-            bar.refresh()
-        bar.update(finished() - bar.n)
+            progress.update_to(finished())
+        progress.update_to(finished())
 
 
 def prepare_kernels(families: Sequence[str] = ("step",), *, parallel: bool = False) -> None:
@@ -229,27 +349,14 @@ def _prepare_in_processes(families: Sequence[str]) -> None:
 def fly(scenario: Scenario, show_progress: bool, engine: str = "auto") -> Trajectory:
     """Fly a scenario with a progress bar on standard error (when ``show_progress``),
     compiling the kernels first when the compiled engine flies it."""
-    from tqdm import tqdm
-
     from wingfield.sim import World, choose_engine, simulate
     from wingfield.sim.simulate import check_recordable
 
     check_recordable(scenario)  # before compiling or allocating anything
     if choose_engine(engine, World.from_scenario(scenario)) == "compiled":
         prepare_kernels(("step",))
-    with tqdm(
-        total=scenario.n_steps,
-        desc=scenario.name,
-        unit="step",
-        disable=None if show_progress else True,
-        leave=False,
-        file=sys.stderr,
-    ) as bar:
-
-        def advance(done: int, total: int) -> None:
-            bar.update(done - bar.n)
-
-        return simulate(scenario, engine=engine, progress=advance)
+    with Progress(scenario.n_steps, scenario.name, "step", enabled=show_progress) as progress:
+        return simulate(scenario, engine=engine, progress=progress.update_to)
 
 
 def file_stem(name: str) -> str:

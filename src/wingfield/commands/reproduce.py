@@ -7,6 +7,7 @@ import os
 from typing import Any
 
 from wingfield.commands.common import (
+    Progress,
     check_output_folder,
     elapsed_reporter,
     prepare_kernels,
@@ -46,7 +47,13 @@ def _run(arguments: argparse.Namespace) -> int:
 
     check_output_folder(arguments.out)
     prepare_kernels(("step",))
-    result = reproduce(arguments.out, workers=arguments.workers, progress=elapsed_reporter())
+    with Progress(0, "flying", "flight", interval=5.0) as flights:
+        result = reproduce(
+            arguments.out,
+            workers=arguments.workers,
+            progress=elapsed_reporter(),
+            flights_progress=flights.update_to,
+        )
     for path in result.figures:
         print(f"wrote {path}")
     print(f"wrote {result.report}")

@@ -17,7 +17,7 @@ on the numpy engine otherwise (:func:`engine_for`).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -167,7 +167,12 @@ def _fly_summary(job: tuple[Scenario, Variant]) -> Flight:
     return fly(*job)[0]
 
 
-def fly_all(jobs: Sequence[tuple[Scenario, Variant]], *, workers: int = 1) -> list[Flight]:
+def fly_all(
+    jobs: Sequence[tuple[Scenario, Variant]],
+    *,
+    workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Flight]:
     """Fly many (scenario, variant) jobs, in order, optionally in worker processes.
 
     Parameters
@@ -175,6 +180,8 @@ def fly_all(jobs: Sequence[tuple[Scenario, Variant]], *, workers: int = 1) -> li
     jobs : sequence of (Scenario, Variant)
     workers : int
         Processes (1: in this process). The results are the same for any number.
+    progress : callable, optional
+        ``progress(done, total)`` in flights, after each one is back.
 
     Returns
     -------
@@ -183,10 +190,19 @@ def fly_all(jobs: Sequence[tuple[Scenario, Variant]], *, workers: int = 1) -> li
     """
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers!r}")
+    report = progress or (lambda done, total: None)
+    flights: list[Flight] = []
+    report(0, len(jobs))
     if workers == 1 or len(jobs) < 2:
-        return [_fly_summary(job) for job in jobs]
+        for job in jobs:
+            flights.append(_fly_summary(job))
+            report(len(flights), len(jobs))
+        return flights
     with worker_pool(min(workers, len(jobs))) as pool:
-        return list(pool.map(_fly_summary, jobs, chunksize=1))
+        for flight in pool.map(_fly_summary, jobs, chunksize=1):
+            flights.append(flight)
+            report(len(flights), len(jobs))
+    return flights
 
 
 def force_peak_distance(

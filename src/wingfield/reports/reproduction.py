@@ -561,6 +561,7 @@ def reproduce(
     workers: int = 1,
     sensitivity: SensitivityHook | None = None,
     progress: Callable[[str], None] | None = None,
+    flights_progress: Callable[[int, int], None] | None = None,
 ) -> ReproductionResult:
     """Fly everything the report needs, draw the figures, write ``reproduction.md``.
 
@@ -575,6 +576,8 @@ def reproduce(
         section (default: :func:`sensitivity_section`).
     progress : callable, optional
         Called with a short message before each stage.
+    flights_progress : callable, optional
+        ``flights_progress(done, total)`` as the scenario variants are flown.
 
     Returns
     -------
@@ -586,7 +589,7 @@ def reproduce(
     scenarios = {name: load_scenario(name) for name in names}
     jobs = _jobs(scenarios)
     say(f"flying {len(jobs)} scenario variants")
-    flights = fly_all(jobs, workers=workers)
+    flights = fly_all(jobs, workers=workers, progress=flights_progress)
     table = _Table(flights)
     say("drawing the figures")
     figures = _figures(folder, scenarios, table)
