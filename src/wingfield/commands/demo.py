@@ -50,6 +50,9 @@ def add_parser(commands: Any) -> None:
     demo = commands.add_parser(
         "demo",
         help="fly the paper's scenarios, write their figures, print a summary table",
+        description="Fly the paper's scenarios with the default law, write each one's "
+        "trajectory and roll figures and data, and two field figures, into DIR, and print "
+        "one summary table; exit 1 if a promise (every UAV arrives, no violation) is broken.",
     )
     demo.add_argument("--out", default="out", metavar="DIR", help="output folder (default out)")
     demo.set_defaults(handler=_command)

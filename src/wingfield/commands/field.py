@@ -37,16 +37,23 @@ def add_parser(commands: Any) -> None:
         "like the paper's Figs. 1-2.",
     )
     field.add_argument(
-        "--a", type=positive_float, default=14.0, help="semi-major axis [m] (default 14)"
+        "--a",
+        type=positive_float,
+        default=14.0,
+        help="half-axis along the direction theta [m], the paper's a (default 14, as in its "
+        "Figs. 1-2, where it is the shorter axis)",
     )
     field.add_argument(
-        "--b", type=positive_float, default=34.0, help="semi-minor axis [m] (default 34)"
+        "--b",
+        type=positive_float,
+        default=34.0,
+        help="half-axis across theta [m], the paper's b: the protected radius (default 34)",
     )
     field.add_argument(
         "--theta-deg",
         type=finite_float,
         default=0.0,
-        help="major-axis inclination [deg] (default 0)",
+        help="direction of the a axis, the relative velocity's [deg] (default 0)",
     )
     field.add_argument("--k-rep", type=positive_float, default=30.0, help="amplitude (default 30)")
     field.add_argument(

@@ -24,9 +24,14 @@ def _command(arguments: argparse.Namespace) -> int:
     from wingfield.io.results import metrics_to_dict
     from wingfield.metrics import scenario_metrics
 
+    if arguments.out is None and arguments.format is not None:
+        raise InputError(
+            f"--format {arguments.format}: names the data files of --out DIR; give --out"
+        )
+    file_format = arguments.format or "csv"
     if arguments.out is not None:
         check_output_folder(arguments.out)
-        if arguments.format == "parquet":
+        if file_format == "parquet":
             require_extra(("pyarrow",), "parquet", "wingfield run --format parquet")
     overrides = list(arguments.set or [])
     scenario = load_scenario(arguments.scenario, overrides)
@@ -36,7 +41,7 @@ def _command(arguments: argparse.Namespace) -> int:
     metrics = scenario_metrics(trajectory)
     written = []
     if arguments.out is not None:
-        written = write_outputs(trajectory, metrics, Path(arguments.out), arguments.format)
+        written = write_outputs(trajectory, metrics, Path(arguments.out), file_format)
     if arguments.json:
         print_json(metrics_to_dict(metrics))
     else:
@@ -100,7 +105,6 @@ def add_parser(commands: Any) -> None:
     run.add_argument(
         "--format",
         choices=("csv", "parquet"),
-        default="csv",
         help="trajectory data format with --out (default: csv; parquet needs wingfield[parquet])",
     )
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")

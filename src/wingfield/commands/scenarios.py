@@ -25,7 +25,12 @@ def _command(arguments: argparse.Namespace) -> int:
 
 def add_parser(commands: Any) -> None:
     """Add the ``scenarios`` subcommand."""
-    listing = commands.add_parser("scenarios", help="list the built-in scenarios")
+    listing = commands.add_parser(
+        "scenarios",
+        help="list the built-in scenarios",
+        description="List the built-in scenarios, by name with a line of description each; "
+        "any of the names can be given to wingfield run.",
+    )
     listing.add_argument(
         "--json", action="store_true", help="print a JSON list of {name, description}"
     )

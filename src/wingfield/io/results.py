@@ -198,7 +198,8 @@ def _quoted(value: str) -> str:
 
 
 def _text_columns(table: dict[str, np.ndarray]) -> list[list[str]]:
-    """Each column as text: numbers with 12 significant digits, NaN as empty."""
+    """Each column as text: numbers with 12 significant digits (negative zero as 0), NaN
+    as empty."""
     result = []
     for name in TRAJECTORY_COLUMNS:
         values = table[name]
@@ -207,6 +208,6 @@ def _text_columns(table: dict[str, np.ndarray]) -> list[list[str]]:
         elif values.dtype == bool:
             text = np.where(values, "true", "false")
         else:
-            text = np.where(np.isnan(values), "", np.char.mod("%.12g", values))
+            text = np.where(np.isnan(values), "", np.char.mod("%.12g", values + 0.0))
         result.append(text.tolist())
     return result

@@ -536,18 +536,19 @@ def plot_field(
 ) -> Figure:
     """The Cauchy potential and force of one obstacle at the origin (the paper's Figs. 1-2).
 
-    The ellipse is held fixed (no velocity adaptation): semi-major axis ``a`` along angle
-    ``theta``, semi-minor axis ``b``. Left: a 3-D surface of
-    :func:`~wingfield.fields.ellipse_potential`; right: its contour lines, arrows of the
-    direction of :func:`~wingfield.fields.ellipse_force` on a 21 x 21 grid coloured by the
-    force's size, the obstacle and the ellipse ``(X/a)^2 + (Y/b)^2 = 1``.
+    The ellipse is held fixed (no velocity adaptation): half-axis ``a`` along angle
+    ``theta``, ``b`` across it (the paper calls them semi-major and semi-minor, though its
+    Figs. 1-2 draw ``a < b``; the dashed line marks the ``a`` axis either way). Left: a
+    3-D surface of :func:`~wingfield.fields.ellipse_potential`; right: its contour lines,
+    arrows of the direction of :func:`~wingfield.fields.ellipse_force` on a 21 x 21 grid
+    coloured by the force's size, the obstacle and the ellipse ``(X/a)^2 + (Y/b)^2 = 1``.
 
     Parameters
     ----------
     a, b : float
-        Semi-major and semi-minor axes [m], positive.
+        Half-axes along and across ``theta`` [m], positive.
     theta : float
-        Inclination of the major axis (the relative velocity's direction) [rad].
+        Direction of the ``a`` axis (the relative velocity's) [rad].
     k_rep : float
         Amplitude of the potential.
     gamma : float
@@ -670,7 +671,7 @@ def plot_field(
             color="0.3",
             linestyle="--",
             linewidth=1.0,
-            label="major axis, \u03b8 (relative velocity)",
+            label="a axis, \u03b8 (relative velocity)",
         )
         map_ax.annotate(
             "",
