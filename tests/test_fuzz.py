@@ -10,8 +10,8 @@ Nothing else may escape, no input may take longer than :data:`SECONDS_PER_INPUT`
 allocate more than :data:`BYTES_PER_INPUT`.
 
 CI runs :data:`DEFAULT_EXAMPLES` derandomized inputs per test. To fuzz longer, with fresh
-randomness: ``WINGFIELD_FUZZ_EXAMPLES=10000 WINGFIELD_FUZZ_RANDOM=1 pytest tests/test_fuzz.py``
-(see docs/reliability.md).
+randomness, set ``WINGFIELD_FUZZ_EXAMPLES=10000 WINGFIELD_HYPOTHESIS=explore`` (see
+docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -64,11 +64,10 @@ RUNS_DRAWN = 2
 
 EXAMPLES_FOLDER = Path(__file__).resolve().parent.parent / "examples" / "campaigns"
 
+# derandomized or not as the suite's profile says (tests/conftest.py)
 fuzz = settings(
     max_examples=EXAMPLES,
-    derandomize=not os.environ.get("WINGFIELD_FUZZ_RANDOM"),
     deadline=None,  # bounded below, with a margin that a loaded machine does not break
-    database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 

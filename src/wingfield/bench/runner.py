@@ -335,7 +335,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m wingfield.bench", description="Run wingfield's benchmarks."
     )
-    parser.add_argument("--quick", action="store_true", help="small sizes, well under a minute")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes: about a minute (two on a first run, which compiles the kernels)",
+    )
     parser.add_argument("--json", action="store_true", help="print a JSON list of records")
     parser.add_argument("--child", nargs=3, metavar=("CASE", "ENGINE", "SIZE"), help="internal")
     arguments = parser.parse_args(argv)
