@@ -34,7 +34,12 @@ TOP_KEYS = {
     "all_reached",
     "violations",
     "min_separation_m",
+    "min_separation_ids",
     "min_separation_ratio",
+    "min_separation_ratio_ids",
+    "fleet_bank_reversals_per_min",
+    "worst_agent_bank_reversals_per_min",
+    "worst_agent_bank_reversals_id",
     "agents",
     "pairs",
 }

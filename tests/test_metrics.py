@@ -340,6 +340,12 @@ def test_scenario_metrics_totals() -> None:
     assert summary.min_separation == min(p.min_distance for p in summary.pairs)
     # the smallest ratio belongs to a different pair than the smallest distance
     assert summary.min_separation_ratio == pytest.approx(0.8, abs=1e-6)
+    closest, tightest = summary.min_separation_pair, summary.min_separation_ratio_pair
+    assert closest is not None and tightest is not None
+    assert (closest.first, closest.second) == ("a", "near")
+    assert (tightest.first, tightest.second) == ("b", "big")
+    assert closest.min_distance == summary.min_separation
+    assert tightest.min_distance / tightest.protected_radius == summary.min_separation_ratio
 
 
 def test_scenario_metrics_reports_mixed_methods_and_unreached_agents() -> None:
@@ -359,6 +365,30 @@ def test_scenario_metrics_without_pairs_has_infinite_separation() -> None:
     assert summary.violations == 0
     assert summary.min_separation == math.inf
     assert summary.min_separation_ratio == math.inf
+    assert summary.min_separation_pair is None and summary.min_separation_ratio_pair is None
+
+
+def test_fleet_reversals_count_every_agent_over_its_own_flight_time() -> None:
+    agents = (
+        avoiding_agent("a", (0.0, 0.0), (1000.0, 0.0)),
+        avoiding_agent("b", (1000.0, 30.0), (0.0, 30.0)),
+    )
+    summary = scenario_metrics(fly(agents, duration=120.0))
+    total = sum(agent.bank_reversals for agent in summary.agents)
+    minutes = sum(agent.flight_time for agent in summary.agents) / 60.0
+    assert total > 0
+    assert summary.fleet_reversals_per_min == pytest.approx(total / minutes)
+    worst = max(summary.agents, key=lambda agent: agent.bank_reversals_per_min)
+    assert summary.worst_agent_reversals_per_min == worst.bank_reversals_per_min
+    assert summary.worst_agent_reversals_id == worst.id
+    for agent in summary.agents:
+        assert agent.bank_reversals_per_min == pytest.approx(
+            agent.bank_reversals / (agent.flight_time / 60.0)
+        )
+        assert summary.worst_agent_reversals_per_min >= agent.bank_reversals_per_min
+    assert min(a.bank_reversals_per_min for a in summary.agents) <= (
+        summary.fleet_reversals_per_min
+    )
 
 
 # --- metrics_to_dict -----------------------------------------------------------------------
@@ -374,8 +404,14 @@ def test_metrics_to_dict_is_strict_json_even_for_an_unreached_agent_without_pair
     assert back["all_reached"] is False
     assert back["agents"][0]["reached_goal"] is False
     assert back["agents"][0]["time_to_goal_s"] is None
-    assert back["min_separation_m"] is None
-    assert back["min_separation_ratio"] is None
+    for key in (
+        "min_separation_m",
+        "min_separation_ids",
+        "min_separation_ratio",
+        "min_separation_ratio_ids",
+    ):
+        assert back[key] is None, key
+    assert back["worst_agent_bank_reversals_id"] == "solo"
     assert back["pairs"] == []
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from wingfield.metrics import ScenarioMetrics
+    from wingfield.metrics import PairMetrics, ScenarioMetrics
     from wingfield.sim import Scenario, Trajectory
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "file_stem",
     "finite_float",
     "fly",
+    "pair_label",
     "positive_float",
     "prepare_kernels",
     "print_json",
@@ -283,38 +284,62 @@ def write_outputs(
 
 
 def summary_rows(results: Sequence[ScenarioMetrics]) -> str:
-    """The summary table: one row per flown scenario."""
+    """The summary table: one row per flown scenario.
+
+    ``min sep [m]`` is the smallest closest approach over all pairs and ``min sep / b``
+    the smallest closest approach over the pair's protected radius, each followed by its
+    own pair (they need not be the same); ``reversals/min`` comes as the fleet figure and
+    the worst agent's. A figure that does not exist (no pair) is ``-``, never ``inf``.
+    """
     header = (
         "scenario",
         "method",
         "reached",
         "violations",
         "min sep [m]",
+        "pair",
         "min sep / b",
+        "pair",
         "max bank [deg]",
-        "reversals/min",
+        "reversals/min fleet",
+        "worst agent",
     )
     rows = [header]
     for metrics in results:
+        closest, tightest = metrics.min_separation_pair, metrics.min_separation_ratio_pair
         rows.append(
             (
                 metrics.scenario,
                 metrics.method,
                 f"{sum(a.reached_goal for a in metrics.agents)}/{len(metrics.agents)}",
                 str(metrics.violations),
-                f"{metrics.min_separation:.1f}",
-                f"{metrics.min_separation_ratio:.2f}",
+                _figure(metrics.min_separation, 1),
+                pair_label(closest),
+                _figure(metrics.min_separation_ratio, 2),
+                pair_label(tightest),
                 f"{max(math.degrees(a.max_bank) for a in metrics.agents):.1f}",
-                f"{max(a.bank_reversals_per_min for a in metrics.agents):.1f}",
+                _figure(metrics.fleet_reversals_per_min, 1),
+                f"{_figure(metrics.worst_agent_reversals_per_min, 1)} "
+                f"({metrics.worst_agent_reversals_id})",
             )
         )
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = [
-        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True))
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
         for row in rows
     ]
     lines.insert(1, "  ".join("-" * width for width in widths))
     return "\n".join(lines)
+
+
+def _figure(value: float, digits: int) -> str:
+    """A figure of the table: ``-`` where it does not exist (infinite or NaN)."""
+    return f"{value:.{digits}f}" if math.isfinite(value) else "-"
+
+
+def pair_label(pair: PairMetrics | None) -> str:
+    """``first-second`` of a :class:`~wingfield.metrics.PairMetrics`, ``-`` for ``None``."""
+    return "-" if pair is None else f"{pair.first}-{pair.second}"
 
 
 def elapsed_reporter() -> Any:

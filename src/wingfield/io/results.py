@@ -88,12 +88,24 @@ def _pair_dict(pair: PairMetrics) -> dict[str, Any]:
     }
 
 
+def _pair_ids(pair: PairMetrics | None) -> list[str] | None:
+    return None if pair is None else [pair.first, pair.second]
+
+
 def metrics_to_dict(metrics: ScenarioMetrics) -> dict[str, Any]:
     """The metrics as one JSON-ready dict, in file units (metres, seconds, degrees).
 
-    Keys: ``scenario``, ``method``, ``all_reached``, ``violations``,
-    ``min_separation_m`` (``None`` with no pair), ``min_separation_ratio``, ``agents`` and
-    ``pairs``.
+    Keys: ``scenario``, ``method``, ``all_reached``, ``violations``;
+    ``min_separation_m`` (the smallest closest approach over all pairs) and
+    ``min_separation_ids`` (its pair); ``min_separation_ratio`` (the smallest closest
+    approach over the pair's protected radius, over all pairs) and
+    ``min_separation_ratio_ids`` (its pair, not always the same); these four are ``None``
+    when the scenario has no pair (a single agent and no obstacle).
+    ``fleet_bank_reversals_per_min`` (all agents' reversals over all their flight
+    minutes), ``worst_agent_bank_reversals_per_min`` and
+    ``worst_agent_bank_reversals_id`` (the largest per-agent figure and its agent);
+    ``agents`` and ``pairs``. No value is NaN or infinite: a figure that does not exist
+    is ``None`` (JSON ``null``). docs/outputs.md documents every key.
     """
     return {
         "scenario": metrics.scenario,
@@ -101,7 +113,14 @@ def metrics_to_dict(metrics: ScenarioMetrics) -> dict[str, Any]:
         "all_reached": metrics.all_reached,
         "violations": metrics.violations,
         "min_separation_m": _finite_or_none(metrics.min_separation),
+        "min_separation_ids": _pair_ids(metrics.min_separation_pair),
         "min_separation_ratio": _finite_or_none(metrics.min_separation_ratio),
+        "min_separation_ratio_ids": _pair_ids(metrics.min_separation_ratio_pair),
+        "fleet_bank_reversals_per_min": _finite_or_none(metrics.fleet_reversals_per_min),
+        "worst_agent_bank_reversals_per_min": _finite_or_none(
+            metrics.worst_agent_reversals_per_min
+        ),
+        "worst_agent_bank_reversals_id": metrics.worst_agent_reversals_id,
         "agents": [_agent_dict(agent) for agent in metrics.agents],
         "pairs": [_pair_dict(pair) for pair in metrics.pairs],
     }

@@ -11,9 +11,11 @@ from wingfield.metrics.scenario import (
     PairMetrics,
     ScenarioMetrics,
     agent_metrics,
+    extreme_pairs,
     pair_metrics,
     pair_min_distances,
     scenario_metrics,
+    separation_ratio,
 )
 from wingfield.metrics.steps import (
     DEFAULT_REVERSAL_DEADBAND,
@@ -35,11 +37,13 @@ __all__ = [
     "agent_pairs",
     "count_reversals",
     "extra_path_length",
+    "extreme_pairs",
     "pair_metrics",
     "pair_min_distances",
     "path_increment",
     "reversal_sign",
     "scenario_metrics",
+    "separation_ratio",
     "step_separation",
     "update_reversals",
 ]

@@ -18,11 +18,18 @@ Definitions shared by the command line, the tests and campaigns (the step quanti
 - Control: maximum absolute bank, fraction of time at the bank limit, bank-command sign
   reversals per minute (a reversal is counted when the command crosses from beyond
   ``+deadband`` to beyond ``-deadband`` or back, default 0.5 degrees), RMS roll rate.
+- The scenario's figures, each with one meaning: the *minimum separation* is the smallest
+  closest approach over all pairs [m], with its pair; the *minimum separation ratio* is
+  the smallest closest approach over the pair's protected radius, over all pairs, with
+  its pair, which need not be the same pair. Bank reversals per minute come as the
+  *fleet* figure (all reversals of all agents over all their flight minutes) and the
+  *worst agent*'s (the largest per-agent figure, with its agent).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,9 +56,11 @@ __all__ = [
     "PairMetrics",
     "ScenarioMetrics",
     "agent_metrics",
+    "extreme_pairs",
     "pair_metrics",
     "pair_min_distances",
     "scenario_metrics",
+    "separation_ratio",
 ]
 
 #: Fraction of the bank limit above which the bank counts as "at the limit".
@@ -116,6 +125,11 @@ class AgentMetrics:
         Bank-command sign reversals per minute of flight.
     rms_roll_rate : float
         [rad/s]
+    bank_reversals : int
+        Bank-command sign reversals over the flight.
+    flight_time : float
+        The time the figures per minute are counted over [s]: up to the sample where the
+        agent stopped (at least one step).
     """
 
     id: str
@@ -129,6 +143,8 @@ class AgentMetrics:
     fraction_at_bank_limit: float
     bank_reversals_per_min: float
     rms_roll_rate: float
+    bank_reversals: int
+    flight_time: float
 
 
 @dataclass(frozen=True)
@@ -146,9 +162,21 @@ class ScenarioMetrics:
     min_separation : float
         Smallest separation over all pairs [m] (infinite with no pair).
     min_separation_ratio : float
-        Smallest separation over the pair's protected radius.
+        Smallest separation over the pair's protected radius, over all pairs (infinite
+        with no pair).
     agents : tuple of AgentMetrics
     pairs : tuple of PairMetrics
+    min_separation_pair : PairMetrics or None
+        The pair of :attr:`min_separation` (``None`` with no pair).
+    min_separation_ratio_pair : PairMetrics or None
+        The pair of :attr:`min_separation_ratio` (``None`` with no pair); it may differ
+        from :attr:`min_separation_pair` when the pairs' protected radii differ.
+    fleet_reversals_per_min : float
+        All bank-command reversals of all agents over all their flight minutes [1/min].
+    worst_agent_reversals_per_min : float
+        The largest per-agent :attr:`AgentMetrics.bank_reversals_per_min` [1/min].
+    worst_agent_reversals_id : str
+        The agent of :attr:`worst_agent_reversals_per_min` (the first, on a tie).
     """
 
     scenario: str
@@ -159,6 +187,11 @@ class ScenarioMetrics:
     min_separation_ratio: float
     agents: tuple[AgentMetrics, ...]
     pairs: tuple[PairMetrics, ...]
+    min_separation_pair: PairMetrics | None
+    min_separation_ratio_pair: PairMetrics | None
+    fleet_reversals_per_min: float
+    worst_agent_reversals_per_min: float
+    worst_agent_reversals_id: str
 
 
 def pair_min_distances(trajectory: Trajectory) -> tuple[FloatArray, FloatArray]:
@@ -303,6 +336,8 @@ def _agent_metrics(trajectory: Trajectory, index: int, deadband: float) -> Agent
         fraction_at_bank_limit=float(np.mean(np.abs(bank) >= _AT_LIMIT_FRACTION * limit)),
         bank_reversals_per_min=reversals / (flight_time / 60.0),
         rms_roll_rate=float(np.sqrt(np.mean(trajectory.roll_rate[: last + 1, index] ** 2))),
+        bank_reversals=int(reversals),
+        flight_time=float(flight_time),
     )
 
 
@@ -321,15 +356,48 @@ def scenario_metrics(
     agents = agent_metrics(trajectory, deadband)
     methods = {agent.guidance.name for agent in trajectory.scenario.agents}
     violated: NDArray[np.bool_] = np.array([p.violated for p in pairs], dtype=bool)
+    closest, tightest = extreme_pairs(pairs)
+    worst = max(agents, key=lambda agent: agent.bank_reversals_per_min)
+    minutes = sum(agent.flight_time for agent in agents) / 60.0
     return ScenarioMetrics(
         scenario=trajectory.scenario.name,
         method=methods.pop() if len(methods) == 1 else "mixed",
         all_reached=bool(np.all(trajectory.reached)),
         violations=int(np.count_nonzero(violated)),
-        min_separation=min((p.min_distance for p in pairs), default=math.inf),
-        min_separation_ratio=min(
-            (p.min_distance / p.protected_radius for p in pairs), default=math.inf
-        ),
+        min_separation=closest.min_distance if closest is not None else math.inf,
+        min_separation_ratio=separation_ratio(tightest) if tightest is not None else math.inf,
         agents=agents,
         pairs=pairs,
+        min_separation_pair=closest,
+        min_separation_ratio_pair=tightest,
+        fleet_reversals_per_min=sum(agent.bank_reversals for agent in agents) / minutes,
+        worst_agent_reversals_per_min=worst.bank_reversals_per_min,
+        worst_agent_reversals_id=worst.id,
     )
+
+
+def extreme_pairs(
+    pairs: Sequence[PairMetrics],
+) -> tuple[PairMetrics | None, PairMetrics | None]:
+    """The pair of the minimum separation and the pair of the minimum separation ratio.
+
+    Parameters
+    ----------
+    pairs : sequence of PairMetrics
+
+    Returns
+    -------
+    closest : PairMetrics or None
+        The pair with the smallest closest approach (``None`` without pairs).
+    tightest : PairMetrics or None
+        The pair with the smallest :func:`separation_ratio` (``None`` without pairs).
+        On a tie, the first in the order of ``pairs``.
+    """
+    closest = min(pairs, key=lambda pair: pair.min_distance, default=None)
+    tightest = min(pairs, key=separation_ratio, default=None)
+    return closest, tightest
+
+
+def separation_ratio(pair: PairMetrics) -> float:
+    """A pair's closest approach over its protected radius."""
+    return pair.min_distance / pair.protected_radius

@@ -27,7 +27,13 @@ from wingfield.fields.cauchy import (
     ellipse_potential,
 )
 from wingfield.geometry import FloatArray
-from wingfield.metrics import PairMetrics, ScenarioMetrics, pair_metrics
+from wingfield.metrics import (
+    PairMetrics,
+    ScenarioMetrics,
+    extreme_pairs,
+    pair_metrics,
+    separation_ratio,
+)
 from wingfield.sim.trajectory import Trajectory
 from wingfield.viz.backend import new_figure, require_matplotlib
 
@@ -35,7 +41,13 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["plot_field", "plot_roll", "plot_trajectories", "save_figure"]
+__all__ = [
+    "plot_field",
+    "plot_roll",
+    "plot_trajectories",
+    "save_figure",
+    "separation_summary",
+]
 
 #: With more obstacles than this, tracks are drawn thin and obstacles are not labelled.
 _DENSE_OBSTACLES = 20
@@ -95,15 +107,18 @@ def _closest_approach_times(
     return {name: when for name, (_, when) in best.items()}
 
 
-def _separation_summary(pairs: Sequence[PairMetrics]) -> str:
-    if not pairs:
+def separation_summary(pairs: Sequence[PairMetrics]) -> str:
+    """The map's second title line: the minimum separation and the minimum separation
+    ratio, each with its own pair (:func:`wingfield.metrics.extreme_pairs`), and the
+    violations; the same figures, to the same digits, as the summary table."""
+    closest, tightest = extreme_pairs(pairs)
+    if closest is None or tightest is None:
         return "no pairs"
-    closest = min(pairs, key=lambda pair: pair.min_distance / pair.protected_radius)
     violations = sum(pair.violated for pair in pairs)
     return (
-        f"min separation {closest.min_distance:.1f} m "
-        f"({closest.min_distance / closest.protected_radius:.2f} b, "
-        f"{closest.first}\u2013{closest.second}) \u00b7 violations: {violations}"
+        f"min sep {closest.min_distance:.1f} m ({closest.first}\u2013{closest.second})"
+        f" \u00b7 min sep / b {separation_ratio(tightest):.2f} "
+        f"({tightest.first}\u2013{tightest.second}) \u00b7 violations: {violations}"
     )
 
 
@@ -426,7 +441,7 @@ def plot_trajectories(
     ax.set_ylabel("north y [m]")
     ax.grid(True, linewidth=0.5, alpha=0.5)
     ax.set_title(
-        f"{title if title is not None else scenario.name}\n{_separation_summary(pairs)}",
+        f"{title if title is not None else scenario.name}\n{separation_summary(pairs)}",
         fontsize=11,
     )
     return figure
