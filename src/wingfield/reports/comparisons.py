@@ -32,7 +32,6 @@ __all__ = [
     "Flight",
     "Variant",
     "engine_for",
-    "fleet_reversals_per_min",
     "fly",
     "fly_all",
     "force_peak_distance",
@@ -63,9 +62,11 @@ class Flight:
     max_bank : float
         [deg] the largest over the agents.
     reversals_per_min : float
-        Fleet figure: all bank-command reversals over all flight minutes.
+        The fleet figure: all bank-command reversals over all flight minutes
+        (:attr:`wingfield.metrics.ScenarioMetrics.fleet_reversals_per_min`).
     max_reversals_per_min : float
-        The largest per-agent figure.
+        The worst agent's figure, the largest per agent
+        (:attr:`wingfield.metrics.ScenarioMetrics.worst_agent_reversals_per_min`).
     rms_roll_rate : float
         [deg/s] the largest per-agent RMS roll rate.
     """
@@ -96,22 +97,6 @@ def with_guidance(scenario: Scenario, changes: Mapping[str, object]) -> Scenario
     return replace(scenario, agents=agents)
 
 
-def fleet_reversals_per_min(metrics: ScenarioMetrics, duration: float) -> float:
-    """All bank reversals of all agents over all their flight minutes.
-
-    An agent that never arrived flew for the whole ``duration`` [s].
-    """
-    minutes = [
-        (agent.time_to_goal if agent.time_to_goal is not None else duration) / 60.0
-        for agent in metrics.agents
-    ]
-    total = sum(
-        agent.bank_reversals_per_min * flown
-        for agent, flown in zip(metrics.agents, minutes, strict=True)
-    )
-    return total / sum(minutes) if sum(minutes) > 0.0 else 0.0
-
-
 def summarise(
     scenario: Scenario, variant: str, metrics: ScenarioMetrics, trajectory: Trajectory
 ) -> Flight:
@@ -130,8 +115,8 @@ def summarise(
         extra_path_length=max(agent.extra_path_length for agent in agents),
         max_cross_track=max(agent.max_cross_track for agent in agents),
         max_bank=max(math.degrees(agent.max_bank) for agent in agents),
-        reversals_per_min=fleet_reversals_per_min(metrics, float(trajectory.time[-1])),
-        max_reversals_per_min=max(agent.bank_reversals_per_min for agent in agents),
+        reversals_per_min=metrics.fleet_reversals_per_min,
+        max_reversals_per_min=metrics.worst_agent_reversals_per_min,
         rms_roll_rate=max(math.degrees(agent.rms_roll_rate) for agent in agents),
     )
 

@@ -151,7 +151,7 @@ def _number(value: float, digits: int = 2) -> str:
     if math.isnan(value):
         return "-"
     if math.isinf(value):
-        return "inf"
+        return "-"  # a figure that does not exist (no pair), never printed as inf
     return f"{value:.{digits}f}"
 
 
@@ -195,7 +195,7 @@ FLIGHT_HEADER = (
     "extra path [m]",
     "max cross-track [m]",
     "max bank [deg]",
-    "reversals/min",
+    "reversals/min (fleet)",
 )
 
 
@@ -341,7 +341,7 @@ def _khatib_section(table: _Table) -> str:
             "violations",
             "min sep / b",
             "time to goal [s]",
-            "reversals/min",
+            "reversals/min (fleet)",
             "verdict",
         ),
         rows,
@@ -365,8 +365,9 @@ def _report(table: _Table, names: Sequence[str], sensitivity: str) -> str:
         "was measured in that run, by flying the built-in scenarios with the default "
         "guidance law and the variants named; nothing is typed in by hand. Separation is "
         "the closest approach within each step; `min sep / b` divides it by the pair's "
-        "protected radius; reversals/min is the fleet figure (all bank-command sign "
-        "reversals, with a 0.5 deg dead band, over all flight minutes); extra path, "
+        "protected radius; `reversals/min (fleet)` is the fleet figure (all bank-command "
+        "sign reversals of all agents, with a 0.5 deg dead band, over all their flight "
+        "minutes), and the worst agent's figure is named so where it is quoted; extra path, "
         "cross-track and bank are the largest over the agents.",
         "",
         "## Claims",
@@ -528,9 +529,8 @@ def _figures(out: Path, scenarios: Mapping[str, Scenario], table: _Table) -> lis
         written.append(save(plot_trajectories(flight, metrics=scenario_metrics(flight)), prefix))
     written.append(save(plot_roll(trajectory("buildings-and-intruder", DEFAULT)), "fig6b"))
     off, on = trajectory(JITTER_SCENARIO, NO_SUPPRESSION), trajectory(JITTER_SCENARIO, DEFAULT)
-    reversals = [agent.bank_reversals_per_min for agent in scenario_metrics(off).agents]
-    worst = reversals.index(max(reversals))
-    agent_id = scenarios[JITTER_SCENARIO].agents[worst].id
+    agent_id = scenario_metrics(off).worst_agent_reversals_id
+    worst = [agent.id for agent in scenarios[JITTER_SCENARIO].agents].index(agent_id)
     written.append(
         save(
             plot_compared_bank(
