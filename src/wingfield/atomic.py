@@ -15,15 +15,17 @@ __all__ = ["atomic_path", "write_text_atomic"]
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], *, keep_suffix: bool = False) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success move it into place.
 
     The parent folder is created. If the body raises, the temporary file is removed and
-    ``path`` is left as it was.
+    ``path`` is left as it was. With ``keep_suffix`` the temporary file ends with the
+    suffix of ``path`` (for writers that choose the format by it), else with ``.tmp``.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    suffix = target.suffix if keep_suffix and target.suffix else ".tmp"
+    handle, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
     os.close(handle)
     temporary = Path(name)
     try:
