@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "agent_colours",
     "plot_field",
     "plot_roll",
     "plot_trajectories",
@@ -63,7 +64,8 @@ _DEFAULT_DPI = 120
 # --------------------------------------------------------------------------- helpers
 
 
-def _agent_colours(count: int) -> list[Any]:
+def agent_colours(count: int) -> list[Any]:
+    """One colour per agent: tab10 up to 10 agents, spread over turbo beyond."""
     matplotlib = require_matplotlib()
     if count <= 10:
         cycle = matplotlib.colormaps["tab10"]
@@ -212,7 +214,7 @@ def plot_trajectories(
 
     figure = new_figure(figsize=(9.0, 7.0), layout="constrained")
     ax = figure.add_subplot()
-    colours = _agent_colours(trajectory.n_agents)
+    colours = agent_colours(trajectory.n_agents)
     bounds: list[FloatArray] = []
     handles: list[Any] = []
 
@@ -475,7 +477,7 @@ def plot_roll(trajectory: Trajectory, *, title: str | None = None) -> Figure:
     label_agents = trajectory.n_agents <= _MAX_LABELLED_AGENTS
     figure = new_figure(figsize=(9.0, 4.5), layout="constrained")
     ax = figure.add_subplot()
-    colours = _agent_colours(trajectory.n_agents)
+    colours = agent_colours(trajectory.n_agents)
     handles: list[Any] = []
     for index, agent in enumerate(scenario.agents):
         last = trajectory.last_flown_sample(index)
