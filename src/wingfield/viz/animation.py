@@ -286,6 +286,11 @@ def animate_trajectory(
     figure = new_figure(figsize=(8.0, 6.0), dpi=options.dpi)
     map_ax = figure.add_axes((0.07, 0.08, 0.72 if gauges else 0.9, 0.84))
     low, high = _view(trajectory)
+    # widen the shorter side so that the equal-aspect map fills its box
+    box = np.array([0.72 * 8.0 if gauges else 0.9 * 8.0, 0.84 * 6.0])
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    scale = max(half[0] / box[0], half[1] / box[1])
+    low, high = centre - scale * box, centre + scale * box
     map_ax.set_xlim(low[0], high[0])
     map_ax.set_ylim(low[1], high[1])
     map_ax.set_aspect("equal", adjustable="box")
