@@ -31,6 +31,7 @@ __all__ = [
     "file_stem",
     "finite_float",
     "fly",
+    "number_option",
     "pair_label",
     "positive_float",
     "prepare_kernels",
@@ -131,6 +132,30 @@ def _float_argument(text: str, *, positive: bool) -> float:
     if not math.isfinite(value) or (positive and value <= 0.0):
         kind = "a positive finite number" if positive else "finite"
         raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}")
+    return value
+
+
+def number_option(
+    option: str, text: str, *, maximum: float | None = None, whole: bool = False
+) -> float:
+    """A positive finite number given as ``option`` (at most ``maximum``; with ``whole``,
+    a whole number), checked in the handler so that a bad one is refused in one line.
+
+    Raises
+    ------
+    InputError
+        ``--fps 0: must be a positive number``, naming the option and the value.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{option} {text}: not a number") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise InputError(f"{option} {text}: must be a positive number")
+    if whole and value != int(value):
+        raise InputError(f"{option} {text}: must be a whole number")
+    if maximum is not None and value > maximum:
+        raise InputError(f"{option} {text}: must be at most {maximum:g}")
     return value
 
 

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from wingfield.commands.common import (
     InputError,
     check_output_folder,
+    file_stem,
     fly,
+    number_option,
     print_json,
     require_extra,
     summary_rows,
@@ -24,6 +27,7 @@ def _command(arguments: argparse.Namespace) -> int:
     from wingfield.io.results import metrics_to_dict
     from wingfield.metrics import scenario_metrics
 
+    extras = _check_extras(arguments)  # every option, before any flying or writing
     if arguments.out is not None:
         check_output_folder(arguments.out)
         if arguments.format == "parquet":
@@ -32,11 +36,15 @@ def _command(arguments: argparse.Namespace) -> int:
     scenario = load_scenario(arguments.scenario, overrides)
     if arguments.method is not None:
         scenario = _with_method(scenario, arguments.method)
+    if extras.animation is not None:
+        check_frame_count(extras.animation, scenario.duration, scenario.name)
     trajectory = fly(scenario, show_progress=not arguments.json, engine=arguments.engine)
     metrics = scenario_metrics(trajectory)
     written = []
     if arguments.out is not None:
-        written = write_outputs(trajectory, metrics, Path(arguments.out), arguments.format)
+        out = Path(arguments.out)
+        written = write_outputs(trajectory, metrics, out, arguments.format)
+        written.extend(_write_extras(trajectory, out, extras))
     if arguments.json:
         print_json(metrics_to_dict(metrics))
     else:
@@ -44,6 +52,115 @@ def _command(arguments: argparse.Namespace) -> int:
         for path in written:
             print(f"wrote {path}")
     return 0
+
+
+@dataclass(frozen=True)
+class _Extras:
+    """What ``--animate``, ``--acmi`` and ``--kml`` ask for, checked."""
+
+    animation: Any  # AnimationOptions or None
+    acmi: bool
+    kml: bool
+    origin: Any  # GeoOrigin
+
+
+def _check_extras(arguments: argparse.Namespace) -> _Extras:
+    """Check ``--animate``, ``--speed-up``, ``--fps``, ``--acmi``, ``--kml`` and
+    ``--geo-origin`` before any work.
+
+    Raises
+    ------
+    InputError
+        Naming the option and its value.
+    """
+    wanted = [
+        name
+        for name, given in (
+            ("--animate", arguments.animate),
+            ("--acmi", arguments.acmi),
+            ("--kml", arguments.kml),
+        )
+        if given
+    ]
+    if wanted and arguments.out is None:
+        raise InputError(f"{wanted[0]}: needs --out DIR, the folder to write into")
+    origin = parse_geo_origin(arguments.geo_origin)
+    animation = None
+    speed_up = number_option("--speed-up", arguments.speed_up)
+    fps = int(number_option("--fps", arguments.fps, maximum=_max_fps(), whole=True))
+    if arguments.animate:
+        from wingfield.viz.animation import AnimationOptions
+
+        animation = AnimationOptions(speed_up=speed_up, fps=fps)
+    return _Extras(animation=animation, acmi=arguments.acmi, kml=arguments.kml, origin=origin)
+
+
+def _max_fps() -> int:
+    from wingfield.viz.animation import MAX_FPS
+
+    return MAX_FPS
+
+
+def parse_geo_origin(text: str) -> Any:
+    """``--geo-origin LAT,LON`` [deg] as a :class:`~wingfield.io.geodesy.GeoOrigin`.
+
+    Raises
+    ------
+    InputError
+        ``--geo-origin TEXT: ...``: not two numbers, or out of range.
+    """
+    from wingfield.io.geodesy import GeoOrigin
+
+    parts = text.split(",")
+    try:
+        latitude, longitude = (float(part) for part in parts)
+    except ValueError:
+        raise InputError(
+            f"--geo-origin {text}: expected LAT,LON in degrees, such as 52.0,5.0"
+        ) from None
+    try:
+        return GeoOrigin(latitude, longitude)
+    except ValueError as error:
+        raise InputError(f"--geo-origin {text}: {error}") from None
+
+
+def check_frame_count(options: Any, duration: float, name: str) -> None:
+    """Refuse, before flying, an animation of more than ``MAX_FRAMES`` frames."""
+    from wingfield.viz.animation import MAX_FRAMES
+
+    frames = options.frame_count(duration)
+    if frames > MAX_FRAMES:
+        raise InputError(
+            f"--speed-up {options.speed_up:g} with --fps {options.fps}: up to {frames} "
+            f"frames for the {duration:g} s of {name} (at most {MAX_FRAMES}); raise "
+            "--speed-up or lower --fps"
+        )
+
+
+def _write_extras(trajectory: Any, out: Path, extras: _Extras) -> list[Path]:
+    """The animation and the exports of ``--animate``, ``--acmi`` and ``--kml``."""
+    name = file_stem(trajectory.scenario.name)
+    written: list[Path] = []
+    if extras.animation is not None:
+        from wingfield.viz.animation import write_animations
+
+        written.extend(write_animations(trajectory, out / name, extras.animation))
+    if extras.acmi or extras.kml:
+        from wingfield.io.acmi import write_acmi
+        from wingfield.io.kml import write_kml
+        from wingfield.io.tracks import geo_tracks
+
+        tracks = geo_tracks(trajectory, extras.origin)
+        title = trajectory.scenario.name
+        if extras.acmi:
+            written.append(
+                write_acmi(tracks, out / f"{name}.acmi", origin=extras.origin, title=title)
+            )
+        if extras.kml:
+            written.append(
+                write_kml(tracks, out / f"{name}.kml", origin=extras.origin, name=title)
+            )
+    return written
 
 
 def _with_method(scenario: Any, method: str) -> Any:
@@ -102,6 +219,42 @@ def add_parser(commands: Any) -> None:
         choices=("csv", "parquet"),
         default="csv",
         help="trajectory data format with --out (default: csv; parquet needs wingfield[parquet])",
+    )
+    run.add_argument(
+        "--animate",
+        action="store_true",
+        help="with --out: also write NAME.gif, an animation of the flight (and NAME.mp4 "
+        "when an ffmpeg is found: on the PATH, or from wingfield[video])",
+    )
+    run.add_argument(
+        "--speed-up",
+        metavar="X",
+        default="10",
+        help="--animate: seconds of flight per second of playback (default 10)",
+    )
+    run.add_argument(
+        "--fps",
+        metavar="N",
+        default="15",
+        help="--animate: frames per second of playback, at most 50 (default 15)",
+    )
+    run.add_argument(
+        "--acmi",
+        action="store_true",
+        help="with --out: also write NAME.acmi, a Tacview ACMI 2.2 text recording",
+    )
+    run.add_argument(
+        "--kml",
+        action="store_true",
+        help="with --out: also write NAME.kml, one gx:Track per body for Google Earth",
+    )
+    run.add_argument(
+        "--geo-origin",
+        metavar="LAT,LON",
+        default="52.0,5.0",
+        help="--acmi, --kml: where the scenario's origin is on the Earth, WGS-84 latitude "
+        "and longitude [deg] (default 52.0,5.0: flat land near Utrecht); the flights are "
+        "placed 120 m above its tangent plane",
     )
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     run.set_defaults(handler=_command)
