@@ -30,7 +30,7 @@ from wingfield.sim.perception import Tracks
 from wingfield.sim.simulate import ENGINES, EngineError
 from wingfield.sim.world import World
 
-__all__ = ["BatchFlight", "fly_batch", "fly_world", "unmitigated"]
+__all__ = ["BatchFlight", "batch_tracks", "fly_batch", "fly_world", "unmitigated"]
 
 #: How often (in steps) the batch checks for finished runs, and below which fraction of
 #: runs still flying it drops the others.
@@ -96,7 +96,8 @@ def unmitigated(law: GuidanceLaw) -> GuidanceLaw:
     return result
 
 
-def _tracks(setup: BatchSetup) -> Tracks:
+def batch_tracks(setup: BatchSetup) -> Tracks:
+    """The faulty tracks through which the UAVs of a batch perceive the other bodies."""
     world = setup.world
     return Tracks.create(
         setup.noise_key,
@@ -155,7 +156,9 @@ def fly_batch(
     -------
     BatchFlight
     """
-    perception = _tracks(setup) if faults and law.name != "none" and setup.has_faults else None
+    perception = (
+        batch_tracks(setup) if faults and law.name != "none" and setup.has_faults else None
+    )
     return fly_world(
         setup.world.with_law(law),
         perception=perception,

@@ -40,6 +40,7 @@ __all__ = [
     "FaultSpec",
     "MultiEncounter",
     "PairwiseEncounter",
+    "spec_from_identity",
 ]
 
 #: Runs flown together in one batch (and written to one part file).
@@ -341,3 +342,42 @@ def _plain(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_plain(item) for item in value]
     return value
+
+
+def _tuples(value: Any) -> Any:
+    """JSON lists back to the tuples of the spec's fields."""
+    if isinstance(value, list):
+        return tuple(_tuples(item) for item in value)
+    return value
+
+
+def spec_from_identity(identity: dict[str, Any]) -> CampaignSpec:
+    """The spec of a campaign folder's identity (:meth:`CampaignSpec.identity`, stored
+    in ``DIR/campaign.json``): every field that determines the runs, so that
+    ``sample_batch`` and the flights of any run can be made again. The volumes, the
+    bootstrap and the description are not part of the identity and take their defaults.
+
+    Raises
+    ------
+    ValueError
+        An identity that does not describe a valid spec.
+    """
+    try:
+        encounter = {key: _tuples(value) for key, value in identity["encounter"].items()}
+        kind = encounter.pop("kind")
+        encounter_type = PairwiseEncounter if kind == "pairwise" else MultiEncounter
+        guidance = {key: _tuples(value) for key, value in identity["guidance"].items()}
+        vehicle = {key: _tuples(value) for key, value in identity["vehicle"].items()}
+        return CampaignSpec(
+            name=identity["name"],
+            runs=identity["runs"],
+            seed=identity["seed"],
+            encounter=encounter_type(**encounter),
+            guidance=build_law(guidance.pop("method"), guidance),
+            vehicle=build_vehicle(vehicle.pop("model"), vehicle),
+            faults=FaultSpec(**{key: _tuples(value) for key, value in identity["faults"].items()}),
+            dt=identity["dt"],
+            batch_size=identity["batch_size"],
+        )
+    except (KeyError, TypeError, FieldError) as error:
+        raise ValueError(f"not a campaign identity: {error}") from None

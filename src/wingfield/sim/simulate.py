@@ -34,6 +34,7 @@ __all__ = [
     "TrajectoryTooLargeError",
     "check_recordable",
     "choose_engine",
+    "record_world",
     "simulate",
     "start_flight",
 ]
@@ -151,10 +152,40 @@ def simulate(
         kind = type(scenario).__name__
         raise TypeError(f"simulate needs a Scenario (see wingfield.load_scenario), got {kind}")
     check_recordable(scenario)
-    world = World.from_scenario(scenario)
-    flight = start_flight(world, engine)
+    return record_world(scenario, World.from_scenario(scenario), engine=engine, progress=progress)
+
+
+def record_world(
+    scenario: Scenario,
+    world: World,
+    *,
+    engine: str = "auto",
+    perception: Perception | None = None,
+    progress: ProgressCallback | None = None,
+) -> Trajectory:
+    """Fly a world of one run and record every sample, as :func:`simulate` does.
+
+    For a run made otherwise than from a scenario (a campaign's, with its faulty
+    perception): ``scenario`` describes its bodies (ids, radii, goals, vehicles) for the
+    metrics and figures of the trajectory, and must match ``world``, whose steps are
+    flown (``world.n_steps``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    world : World
+        One run (``n_runs == 1``).
+    engine : {"auto", "numpy", "compiled"}
+    perception : Perception, optional
+        How the UAVs see the other bodies (default: exactly).
+    progress : callable, optional
+        ``progress(done, total)`` after each step.
+    """
+    if world.n_runs != 1:
+        raise ValueError(f"record_world needs a world of one run, got {world.n_runs}")
+    flight = start_flight(world, engine, perception=perception)
     n_agents = world.n_agents
-    n_steps = scenario.n_steps
+    n_steps = int(world.n_steps[0])
     samples = n_steps + 1
     position = np.empty((samples, n_agents, 2))
     course = np.empty((samples, n_agents))
