@@ -264,6 +264,42 @@ def test_report_writes_markdown_and_plots(flown: Path, tmp_path: Path) -> None:
     # a cooperative intruder: no avoidability search, so no split
     assert "avoidable_violations" not in summary
     assert "`a/k`" not in report
+    # the three worst encounters, flown again to the same separation, and animated
+    runs = read_runs(out)
+    section = report[report.index("## Worst encounters") :]
+    rows = [
+        line.split(" | ")
+        for line in section.splitlines()
+        if line.startswith("| ") and "run-" in line
+    ]
+    worst = np.sort(runs["min_separation_m"])[:3]
+    assert [float(row[1]) for row in rows] == pytest.approx(worst, abs=0.051)
+    for row in rows:
+        assert row[1] == row[3]  # recorded and flown again, to the digit
+        run_id = int(row[0].removeprefix("| "))
+        gif = out / f"worst-{rows.index(row) + 1}-run-{run_id}.gif"
+        assert gif.read_bytes()[:6] == b"GIF89a" and f"({gif.name})" in section
+
+
+def test_replayed_runs_fly_as_the_campaign_flew_them(flown: Path) -> None:
+    from wingfield.campaign.replay import replay_run
+    from wingfield.campaign.spec import spec_from_identity
+    from wingfield.metrics import scenario_metrics
+
+    identity = json.loads((flown / "campaign.json").read_text(encoding="utf-8"))
+    spec = spec_from_identity(identity)
+    assert spec.identity() == identity
+    runs = read_runs(flown)
+    for row in (0, 5):
+        run_id = int(runs["run_id"][row])
+        mitigated = scenario_metrics(replay_run(spec, run_id))
+        plain = scenario_metrics(replay_run(spec, run_id, mitigated=False))
+        assert mitigated.min_separation == pytest.approx(runs["min_separation_m"][row], abs=1e-6)
+        assert plain.min_separation == pytest.approx(
+            runs["unmitigated_min_separation_m"][row], abs=1e-6
+        )
+    with pytest.raises(ValueError, match="run_id"):
+        replay_run(spec, spec.runs)
 
 
 def test_a_non_cooperative_report_splits_the_violations(tmp_path: Path) -> None:
@@ -277,7 +313,8 @@ def test_a_non_cooperative_report_splits_the_violations(tmp_path: Path) -> None:
     )
     out = tmp_path / "c"
     assert main(["campaign", str(spec), "--out", str(out), "--workers", "1", "--json"]) == 0
-    assert main(["report", str(out)]) == 0
+    assert main(["report", str(out), "--animate", "0"]) == 0
+    assert not list(out.glob("*.gif"))
     summary = json.loads((out / "summary.json").read_text())
     runs = read_runs(out)
     violated = runs["violated"].astype(bool)
@@ -306,8 +343,10 @@ def test_a_multi_uav_campaign_and_its_report(tmp_path: Path) -> None:
     )
     out = tmp_path / "out"
     assert main(["campaign", str(spec), "--out", str(out), "--workers", "1", "--json"]) == 0
-    assert main(["report", str(out)]) == 0
+    assert main(["report", str(out), "--animate", "x"]) == 2
+    assert main(["report", str(out), "--animate", "1"]) == 0
     report = (out / "report.md").read_text(encoding="utf-8")
+    assert report.count("](worst-") == 2  # one animation: its link and its image
     assert "min-separation.png" in report
     assert "violation-rates.png" not in report  # no crossing angle in a multi-UAV campaign
     assert "No fault was swept" in report

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from wingfield.commands.common import (
+    InputError,
     check_output_folder,
     prepare_kernels,
     require_extra,
@@ -102,8 +103,15 @@ def _summary_text(summary: dict[str, Any]) -> str:
 def _command_report(arguments: argparse.Namespace) -> int:
     from wingfield.reports.campaign import write_report
 
+    animate = arguments.animate
+    try:
+        count = int(animate)
+    except ValueError:
+        count = -1
+    if count < 0 or str(count) != animate.strip():
+        raise InputError(f"--animate {animate}: must be a whole number, 0 or more")
     require_extra(("pyarrow",), "campaign", "wingfield report")
-    path = write_report(Path(arguments.dir))
+    path = write_report(Path(arguments.dir), animate=count)
     print(f"wrote {path}")
     return 0
 
@@ -144,4 +152,11 @@ def add_parser(commands: Any) -> None:
         description="Write DIR/report.md and its PNG plots from a campaign folder.",
     )
     report.add_argument("dir", metavar="DIR", help="campaign folder")
+    report.add_argument(
+        "--animate",
+        metavar="N",
+        default="3",
+        help="fly the N worst encounters (smallest separation over b) again and write "
+        "DIR/worst-K-run-ID.gif of each (default 3; 0: none)",
+    )
     report.set_defaults(handler=_command_report)

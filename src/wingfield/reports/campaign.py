@@ -11,13 +11,17 @@ import numpy as np
 from wingfield.atomic import write_text_atomic
 from wingfield.campaign.results import read_runs
 
-__all__ = ["format_interval", "write_report"]
+__all__ = ["DEFAULT_WORST_ANIMATED", "format_interval", "worst_runs", "write_report"]
 
 _SEPARATION_PNG = "min-separation.png"
 _RATES_PNG = "violation-rates.png"
 _HEAT_PNG = "violation-heat-maps.png"
 _FAULTS_PNG = "risk-ratio-faults.png"
 _DPI = 80
+#: Worst encounters that ``wingfield report`` animates by default.
+DEFAULT_WORST_ANIMATED = 3
+#: Frames of each worst-encounter animation at most (the speed-up rises to keep to it).
+_WORST_FRAMES = 120
 
 
 def format_interval(values: Any, digits: int = 3) -> str:
@@ -31,8 +35,67 @@ def _ratio(value: Any) -> str:
     return "undefined" if value is None else f"{value:.3g}"
 
 
-def write_report(folder: Path) -> Path:
-    """Write ``folder/report.md`` and its PNGs from the runs and summary in ``folder``.
+def worst_runs(runs: dict[str, Any], radius: float, count: int) -> list[int]:
+    """Rows of the ``count`` runs with the smallest separation ratio (separation over the
+    campaign's protected radius ``radius``, the same for every pair), smallest first; on
+    a tie, the lower run id first."""
+    ratio = np.asarray(runs["min_separation_m"], dtype=np.float64) / radius
+    order = np.lexsort((np.asarray(runs["run_id"]), ratio))
+    return [int(row) for row in order[:count]]
+
+
+def _worst_section(folder: Path, runs: dict[str, Any], radius: float, count: int) -> list[str]:
+    """Fly the worst runs again, animate them, and the report's lines about them."""
+    from wingfield.campaign.replay import replay_run
+    from wingfield.campaign.spec import spec_from_identity
+    from wingfield.metrics import scenario_metrics
+    from wingfield.viz.animation import (
+        DEFAULT_FPS,
+        DEFAULT_SPEED_UP,
+        AnimationOptions,
+        write_animations,
+    )
+
+    identity = json.loads((folder / "campaign.json").read_text(encoding="utf-8"))
+    spec = spec_from_identity(identity)
+    lines = [
+        "## Worst encounters",
+        "",
+        f"The {count} runs with the smallest separation over the protected radius "
+        f"(b = {radius:g} m), flown again from the campaign's seed and their run id (the "
+        "same encounter, law and faults), and animated (the closest pair is named while "
+        "within 2 b).",
+        "",
+        "| run | min sep [m] | min sep / b | flown again [m] | violated | animation |",
+        "|---|---|---|---|---|---|",
+    ]
+    animations = []
+    for rank, row in enumerate(worst_runs(runs, radius, count), start=1):
+        run_id = int(runs["run_id"][row])
+        trajectory = replay_run(spec, run_id)
+        again = scenario_metrics(trajectory).min_separation
+        duration = float(trajectory.time[-1])
+        speed_up = max(DEFAULT_SPEED_UP, duration * DEFAULT_FPS / (_WORST_FRAMES - 1))
+        name = f"worst-{rank}-run-{run_id}"
+        write_animations(
+            trajectory,
+            folder / name,
+            AnimationOptions(speed_up=speed_up),
+            video=False,
+            title=f"run {run_id}",
+        )
+        separation = float(runs["min_separation_m"][row])
+        lines.append(
+            f"| {run_id} | {separation:.1f} | {separation / radius:.2f} | {again:.1f} "
+            f"| {'yes' if bool(runs['violated'][row]) else 'no'} | [{name}.gif]({name}.gif) |"
+        )
+        animations.append(f"![run {run_id}]({name}.gif)")
+    return [*lines, "", *animations, ""]
+
+
+def write_report(folder: Path, *, animate: int = DEFAULT_WORST_ANIMATED) -> Path:
+    """Write ``folder/report.md`` and its PNGs from the runs and summary in ``folder``,
+    and GIFs of the ``animate`` worst encounters (:func:`worst_runs`), flown again.
 
     Returns
     -------
@@ -163,4 +226,6 @@ def write_report(folder: Path) -> Path:
             lines.append("")
     else:
         lines += ["No fault was swept in this campaign (one level of each).", ""]
+    if animate > 0:
+        lines += _worst_section(folder, runs, radius, min(animate, len(runs["run_id"])))
     return write_text_atomic(folder / "report.md", "\n".join(lines))

@@ -284,10 +284,10 @@ def animate_trajectory(
     n_agents, n_obstacles = trajectory.n_agents, trajectory.n_obstacles
     gauges = min(n_agents, MAX_GAUGES)
     figure = new_figure(figsize=(8.0, 6.0), dpi=options.dpi)
-    map_ax = figure.add_axes((0.07, 0.08, 0.72 if gauges else 0.9, 0.84))
+    map_ax = figure.add_axes((0.09, 0.08, 0.70 if gauges else 0.88, 0.84))
     low, high = _view(trajectory)
     # widen the shorter side so that the equal-aspect map fills its box
-    box = np.array([0.72 * 8.0 if gauges else 0.9 * 8.0, 0.84 * 6.0])
+    box = np.array([0.70 * 8.0 if gauges else 0.88 * 8.0, 0.84 * 6.0])
     centre, half = 0.5 * (low + high), 0.5 * (high - low)
     scale = max(half[0] / box[0], half[1] / box[1])
     low, high = centre - scale * box, centre + scale * box
