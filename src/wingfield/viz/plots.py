@@ -27,7 +27,13 @@ from wingfield.fields.cauchy import (
     ellipse_potential,
 )
 from wingfield.geometry import FloatArray
-from wingfield.metrics import PairMetrics, ScenarioMetrics, pair_metrics
+from wingfield.metrics import (
+    PairMetrics,
+    ScenarioMetrics,
+    extreme_pairs,
+    pair_metrics,
+    separation_ratio,
+)
 from wingfield.sim.trajectory import Trajectory
 from wingfield.viz.backend import new_figure, require_matplotlib
 
@@ -35,7 +41,14 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["plot_field", "plot_roll", "plot_trajectories", "save_figure"]
+__all__ = [
+    "agent_colours",
+    "plot_field",
+    "plot_roll",
+    "plot_trajectories",
+    "save_figure",
+    "separation_summary",
+]
 
 #: With more obstacles than this, tracks are drawn thin and obstacles are not labelled.
 _DENSE_OBSTACLES = 20
@@ -51,7 +64,8 @@ _DEFAULT_DPI = 120
 # --------------------------------------------------------------------------- helpers
 
 
-def _agent_colours(count: int) -> list[Any]:
+def agent_colours(count: int) -> list[Any]:
+    """One colour per agent: tab10 up to 10 agents, spread over turbo beyond."""
     matplotlib = require_matplotlib()
     if count <= 10:
         cycle = matplotlib.colormaps["tab10"]
@@ -95,15 +109,18 @@ def _closest_approach_times(
     return {name: when for name, (_, when) in best.items()}
 
 
-def _separation_summary(pairs: Sequence[PairMetrics]) -> str:
-    if not pairs:
+def separation_summary(pairs: Sequence[PairMetrics]) -> str:
+    """The map's second title line: the minimum separation and the minimum separation
+    ratio, each with its own pair (:func:`wingfield.metrics.extreme_pairs`), and the
+    violations; the same figures, to the same digits, as the summary table."""
+    closest, tightest = extreme_pairs(pairs)
+    if closest is None or tightest is None:
         return "no pairs"
-    closest = min(pairs, key=lambda pair: pair.min_distance / pair.protected_radius)
     violations = sum(pair.violated for pair in pairs)
     return (
-        f"min separation {closest.min_distance:.1f} m "
-        f"({closest.min_distance / closest.protected_radius:.2f} b, "
-        f"{closest.first}\u2013{closest.second}) \u00b7 violations: {violations}"
+        f"min sep {closest.min_distance:.1f} m ({closest.first}\u2013{closest.second})"
+        f" \u00b7 min sep / b {separation_ratio(tightest):.2f} "
+        f"({tightest.first}\u2013{tightest.second}) \u00b7 violations: {violations}"
     )
 
 
@@ -197,7 +214,7 @@ def plot_trajectories(
 
     figure = new_figure(figsize=(9.0, 7.0), layout="constrained")
     ax = figure.add_subplot()
-    colours = _agent_colours(trajectory.n_agents)
+    colours = agent_colours(trajectory.n_agents)
     bounds: list[FloatArray] = []
     handles: list[Any] = []
 
@@ -426,7 +443,7 @@ def plot_trajectories(
     ax.set_ylabel("north y [m]")
     ax.grid(True, linewidth=0.5, alpha=0.5)
     ax.set_title(
-        f"{title if title is not None else scenario.name}\n{_separation_summary(pairs)}",
+        f"{title if title is not None else scenario.name}\n{separation_summary(pairs)}",
         fontsize=11,
     )
     return figure
@@ -460,7 +477,7 @@ def plot_roll(trajectory: Trajectory, *, title: str | None = None) -> Figure:
     label_agents = trajectory.n_agents <= _MAX_LABELLED_AGENTS
     figure = new_figure(figsize=(9.0, 4.5), layout="constrained")
     ax = figure.add_subplot()
-    colours = _agent_colours(trajectory.n_agents)
+    colours = agent_colours(trajectory.n_agents)
     handles: list[Any] = []
     for index, agent in enumerate(scenario.agents):
         last = trajectory.last_flown_sample(index)
