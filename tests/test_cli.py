@@ -782,7 +782,7 @@ def test_preparing_kernels_says_so_only_when_it_takes_long(
     common.prepare_kernels(("step", "field"))
     error = capsys.readouterr().err
     assert ("compiling kernels, first run only" in error) is announced
-    assert ("2/2" in error) is announced  # the progress bar counted both families
+    assert ("2/2 families" in error) is announced  # the progress counted both families
 
 
 @pytest.mark.parametrize(

@@ -73,7 +73,7 @@ class Progress:
     description : str
         What is waited for, the start of each line.
     unit : str
-        The unit counted (``"step"``, ``"run"``), pluralised with an ``s``.
+        The unit counted (``"step"``, ``"family"``), in the singular.
     enabled : bool
         ``False``: report nothing.
     interval : float
@@ -143,8 +143,9 @@ class Progress:
     def _line(self, now: float) -> None:
         share = f" ({100.0 * self.done / self.total:.0f}%)" if self.total else ""
         total = f"/{self.total}" if self.total else ""
+        units = self.unit[:-1] + "ies" if self.unit.endswith("y") else self.unit + "s"
         print(
-            f"{self.description}: {self.done}{total} {self.unit}s{share}, "
+            f"{self.description}: {self.done}{total} {units}{share}, "
             f"{now - self._start:.0f} s",
             file=self.stream,
             flush=True,
