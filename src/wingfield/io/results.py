@@ -137,9 +137,8 @@ def trajectory_table(trajectory: Trajectory) -> dict[str, np.ndarray]:
         columns["kind"].append(np.full(count, "obstacle", dtype=object))
         columns["x_m"].append(trajectory.obstacle_position[:, index, 0])
         columns["y_m"].append(trajectory.obstacle_position[:, index, 1])
-        columns["course_deg"].append(
-            np.full(count, math.degrees(math.atan2(obstacle.velocity[1], obstacle.velocity[0])))
-        )
+        velocity = obstacle.velocity_at(time)
+        columns["course_deg"].append(np.degrees(np.arctan2(velocity[:, 1], velocity[:, 0])))
         columns["bank_deg"].append(nothing)
         columns["bank_command_deg"].append(nothing)
         columns["roll_rate_deg_s"].append(nothing)

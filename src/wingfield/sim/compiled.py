@@ -52,6 +52,11 @@ def unsupported(world: World) -> str | None:
     """Why the compiled engine cannot fly ``world`` (``None``: it can)."""
     from wingfield.kernels.law import UnsupportedError, law_record
 
+    if world.obstacle_path is not None:
+        return (
+            "its intruders replay recorded tracks, which the compiled step does not move "
+            "(only straight constant-velocity ones); fly it on the numpy engine"
+        )
     for law, _ in world.laws:
         try:
             law_record(law, world.dt)

@@ -251,7 +251,7 @@ class NumpyFlight:
         ones = np.ones((world.n_runs, world.n_obstacles), dtype=bool)
         bodies = (
             np.concatenate((state.position, obstacles_before), axis=1),
-            np.concatenate((state.velocity, world.obstacle_velocity), axis=1),
+            np.concatenate((state.velocity, world.obstacle_velocity_at(step)), axis=1),
             np.concatenate((self.active, ones), axis=1),
         )
         seen = None

@@ -20,6 +20,7 @@ from wingfield.guidance.protocol import GuidanceLaw
 from wingfield.guidance.registry import build_law, law_entry, with_changes
 from wingfield.models.protocol import VehicleModel
 from wingfield.models.registry import build_vehicle, vehicle_entry, vehicle_with_changes
+from wingfield.sim.track import RecordedTrack
 from wingfield.validation import FieldError, check_fields, quantity, text, vector
 
 __all__ = [
@@ -46,6 +47,10 @@ DEFAULT_AGENT_RADIUS = 30.0
 #: The smallest default arrival radius [m].
 MIN_GOAL_RADIUS = 10.0
 
+
+#: How far an obstacle's position (and velocity) may lie from its track's at time zero
+#: [m] ([m/s]): what the file's decimals round off.
+_TRACK_TOLERANCE = 1e-6
 
 #: The most steps a scenario may last.
 MAX_STEPS = 1e9
@@ -164,7 +169,8 @@ class AgentSpec:
 
 @dataclass(frozen=True, kw_only=True)
 class ObstacleSpec:
-    """A body that does not avoid: static, or non-cooperative at constant velocity.
+    """A body that does not avoid: static, non-cooperative at constant velocity, or
+    replaying a recorded track.
 
     Parameters
     ----------
@@ -173,23 +179,56 @@ class ObstacleSpec:
     position : tuple of float
         ENU position at time zero [m], each coordinate within :data:`COORDINATE_LIMIT`.
     velocity : tuple of float
-        [m/s], each component within :data:`SPEED_LIMIT`; zero for a static obstacle.
+        [m/s] at time zero, each component within :data:`SPEED_LIMIT`; zero for a static
+        obstacle.
     protected_radius : float
         ``b`` of its field [m], positive; required, as in scenario files.
+    track : RecordedTrack or None
+        ``None``: it flies straight on at ``velocity``; otherwise it replays this track,
+        and ``position`` and ``velocity`` must be the track's at time zero.
     """
 
     id: str = text()
     position: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
     velocity: tuple[float, float] = vector((0.0, 0.0), unit="m/s", limit=SPEED_LIMIT)
     protected_radius: float = quantity(unit="m", low=0.0, low_open=True)
+    track: RecordedTrack | None = None
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.track is None:
+            return
+        for name, value in (
+            ("position", self.track.position_at(0.0)),
+            ("velocity", self.track.velocity_at(0.0)),
+        ):
+            given = np.asarray(getattr(self, name))
+            if not np.allclose(given, value, rtol=0.0, atol=_TRACK_TOLERANCE):
+                raise FieldError(
+                    name,
+                    list(getattr(self, name)),
+                    f"must be the recorded track's at time zero, {np.round(value, 6).tolist()}",
+                )
 
     @property
     def static(self) -> bool:
         """Whether it stands still."""
-        return self.velocity == (0.0, 0.0)
+        return self.track is None and self.velocity == (0.0, 0.0)
+
+    def position_at(self, time: FloatArray) -> FloatArray:
+        """Its positions ``(T, 2)`` [m] at times ``(T,)`` [s]."""
+        at = np.asarray(time, dtype=np.float64)
+        if self.track is not None:
+            return self.track.position_at(at)
+        result: FloatArray = np.asarray(self.position) + np.multiply.outer(at, self.velocity)
+        return result
+
+    def velocity_at(self, time: FloatArray) -> FloatArray:
+        """Its velocities ``(T, 2)`` [m/s] at times ``(T,)`` [s]."""
+        at = np.asarray(time, dtype=np.float64)
+        if self.track is not None:
+            return self.track.velocity_at(at)
+        return np.broadcast_to(np.asarray(self.velocity, dtype=np.float64), (*at.shape, 2))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -97,13 +97,11 @@ class Trajectory:
     @property
     def body_velocity(self) -> FloatArray:
         """Velocities of all bodies, agents first, ``(T, N + M, 2)`` [m/s]."""
-        obstacles = np.array(
-            [obstacle.velocity for obstacle in self.scenario.obstacles], dtype=np.float64
-        ).reshape(1, self.n_obstacles, 2)
         samples = self.time.size
-        return np.concatenate(
-            (self.velocity, np.broadcast_to(obstacles, (samples, self.n_obstacles, 2))), axis=1
-        )
+        obstacles = np.zeros((samples, self.n_obstacles, 2))
+        for index, obstacle in enumerate(self.scenario.obstacles):
+            obstacles[:, index] = obstacle.velocity_at(self.time)
+        return np.concatenate((self.velocity, obstacles), axis=1)
 
     @property
     def body_position(self) -> FloatArray:

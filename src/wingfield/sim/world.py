@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,9 +21,25 @@ from wingfield.guidance.protocol import GuidanceLaw
 from wingfield.models.protocol import VehicleModel
 from wingfield.sim.scenario import Scenario
 
-__all__ = ["IntArray", "World", "groups"]
+__all__ = ["IntArray", "ObstaclePath", "World", "groups"]
 
 IntArray = NDArray[np.int64]
+
+
+class ObstaclePath(NamedTuple):
+    """Every obstacle's position and velocity at the start of each step, for worlds with
+    recorded tracks (:class:`~wingfield.sim.track.RecordedTrack`).
+
+    Attributes
+    ----------
+    position, velocity : ndarray, shape (B, M, P, 2)
+        At time ``k dt`` for ``k = 0 .. P - 1`` [m], [m/s]; beyond ``P - 1`` each flies
+        straight on at its last velocity. Between two steps a body moves in a straight
+        line, as the separation metrics assume.
+    """
+
+    position: FloatArray
+    velocity: FloatArray
 
 
 def groups(items: Sequence[object]) -> tuple[tuple[object, IntArray], ...]:
@@ -60,6 +76,11 @@ class World:
         Each law and the UAV slots that run it.
     vehicles : tuple of (VehicleModel, ndarray of int64)
         Each vehicle model and the UAV slots that fly it.
+    obstacle_path : ObstaclePath or None
+        ``None``: every obstacle flies straight on from ``obstacle_start`` at
+        ``obstacle_velocity``; otherwise (some replay a recorded track) every obstacle's
+        position and velocity at each step, ``obstacle_start`` and ``obstacle_velocity``
+        being those at time zero.
     """
 
     start: FloatArray
@@ -74,6 +95,7 @@ class World:
     dt: float
     laws: tuple[tuple[GuidanceLaw, IntArray], ...]
     vehicles: tuple[tuple[VehicleModel, IntArray], ...]
+    obstacle_path: ObstaclePath | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -100,6 +122,7 @@ class World:
             dt=scenario.dt,
             laws=laws,  # type: ignore[arg-type]
             vehicles=vehicles,  # type: ignore[arg-type]
+            obstacle_path=_path(scenario),
         )
 
     @classmethod
@@ -134,6 +157,14 @@ class World:
         def joined(name: str) -> Any:
             return np.concatenate([getattr(world, name) for world in worlds])
 
+        path = None
+        if any(world.obstacle_path is not None for world in worlds):
+            samples = max(int(np.max(world.n_steps)) for world in worlds) + 2
+            paths = [world.path_of(samples) for world in worlds]
+            path = ObstaclePath(
+                np.concatenate([item.position for item in paths]),
+                np.concatenate([item.velocity for item in paths]),
+            )
         return replace(
             first,
             start=joined("start"),
@@ -145,6 +176,7 @@ class World:
             obstacle_start=joined("obstacle_start"),
             obstacle_velocity=joined("obstacle_velocity"),
             n_steps=joined("n_steps"),
+            obstacle_path=path,
         )
 
     @property
@@ -169,8 +201,38 @@ class World:
 
     def obstacle_position(self, step: int) -> FloatArray:
         """The obstacles' positions at the start of ``step`` ``(B, M, 2)`` [m]."""
-        result: FloatArray = self.obstacle_start + self.obstacle_velocity * (step * self.dt)
+        path = self.obstacle_path
+        if path is None:
+            result: FloatArray = self.obstacle_start + self.obstacle_velocity * (step * self.dt)
+            return result
+        last = path.position.shape[2] - 1
+        if step <= last:
+            return path.position[:, :, step]
+        extrapolated: FloatArray = path.position[:, :, last] + path.velocity[:, :, last] * (
+            (step - last) * self.dt
+        )
+        return extrapolated
+
+    def obstacle_velocity_at(self, step: int) -> FloatArray:
+        """The obstacles' velocities at the start of ``step`` ``(B, M, 2)`` [m/s]."""
+        path = self.obstacle_path
+        if path is None:
+            return self.obstacle_velocity
+        result: FloatArray = path.velocity[:, :, min(step, path.velocity.shape[2] - 1)]
         return result
+
+    def path_of(self, samples: int) -> ObstaclePath:
+        """Every obstacle's position and velocity at the first ``samples`` steps (the
+        constant-velocity tracks too), as :class:`ObstaclePath`."""
+        steps = np.arange(samples)
+        if self.obstacle_path is not None and self.obstacle_path.position.shape[2] >= samples:
+            return ObstaclePath(
+                self.obstacle_path.position[:, :, :samples],
+                self.obstacle_path.velocity[:, :, :samples],
+            )
+        position = np.stack([self.obstacle_position(int(step)) for step in steps], axis=2)
+        velocity = np.stack([self.obstacle_velocity_at(int(step)) for step in steps], axis=2)
+        return ObstaclePath(position, velocity)
 
     def select(self, rows: NDArray[np.intp]) -> World:
         """The runs ``rows`` only."""
@@ -185,11 +247,25 @@ class World:
             obstacle_start=self.obstacle_start[rows],
             obstacle_velocity=self.obstacle_velocity[rows],
             n_steps=self.n_steps[rows],
+            obstacle_path=None
+            if self.obstacle_path is None
+            else ObstaclePath(*(values[rows] for values in self.obstacle_path)),
         )
 
     def with_law(self, law: GuidanceLaw) -> World:
         """The same world with every UAV running ``law``."""
         return replace(self, laws=((law, np.arange(self.n_agents, dtype=np.int64)),))
+
+
+def _path(scenario: Scenario) -> ObstaclePath | None:
+    """The per-step path of a scenario's obstacles, when any replays a recorded track."""
+    obstacles = scenario.obstacles
+    if all(obstacle.track is None for obstacle in obstacles):
+        return None
+    time = np.arange(scenario.n_steps + 2, dtype=np.float64) * scenario.dt
+    position = np.stack([obstacle.position_at(time) for obstacle in obstacles])[None]
+    velocity = np.stack([obstacle.velocity_at(time) for obstacle in obstacles])[None]
+    return ObstaclePath(np.ascontiguousarray(position), np.ascontiguousarray(velocity))
 
 
 def _same_slots(

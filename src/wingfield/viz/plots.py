@@ -66,10 +66,8 @@ def _interpolate(time: FloatArray, values: FloatArray, at: float) -> FloatArray:
 
 
 def _obstacle_position(trajectory: Trajectory, index: int, at: float) -> FloatArray:
-    obstacle = trajectory.scenario.obstacles[index]
-    return np.asarray(obstacle.position, dtype=np.float64) + at * np.asarray(
-        obstacle.velocity, dtype=np.float64
-    )
+    result: FloatArray = trajectory.scenario.obstacles[index].position_at(np.array(at))
+    return result
 
 
 def _body_position(trajectory: Trajectory, body_id: str, at: float) -> FloatArray:
