@@ -33,8 +33,13 @@ def _command(arguments: argparse.Namespace) -> int:
         check_output_folder(arguments.out)
         if file_format == "parquet":
             require_extra(("pyarrow",), "parquet", "wingfield run --format parquet")
+    from wingfield.io.encounter_file import is_encounter_file, load_encounter
+
     overrides = list(arguments.set or [])
-    scenario = load_scenario(arguments.scenario, overrides)
+    if is_encounter_file(arguments.scenario):
+        scenario = load_encounter(arguments.scenario, overrides)
+    else:
+        scenario = load_scenario(arguments.scenario, overrides)
     if arguments.method is not None:
         scenario = _with_method(scenario, arguments.method)
     trajectory = fly(scenario, show_progress=not arguments.json, engine=arguments.engine)
@@ -69,11 +74,16 @@ def add_parser(commands: Any) -> None:
     run = commands.add_parser(
         "run",
         help="fly a scenario and report its metrics",
-        description="Fly a built-in scenario (by name) or a scenario file (TOML) and report "
-        "separation, arrival and control metrics.",
+        description="Fly a built-in scenario (by name), a scenario file (TOML) or an "
+        "encounter file (.daa, .txt or .csv: recorded tracks in rows, as DAIDALUS and the MIT "
+        "Lincoln Laboratory encounter models write them; the first aircraft flies the law "
+        "toward where its track ends, the others replay their tracks; see docs/encounters.md) "
+        "and report separation, arrival and control metrics.",
     )
     run.add_argument(
-        "scenario", metavar="SCENARIO", help="a built-in name or a path to a .toml file"
+        "scenario",
+        metavar="SCENARIO",
+        help="a built-in name, a path to a .toml file, or an encounter file (.daa, .txt, .csv)",
     )
     run.add_argument(
         "--method",
@@ -87,7 +97,9 @@ def add_parser(commands: Any) -> None:
         action="append",
         metavar="KEY=VALUE",
         help="override a scenario key by dotted path, e.g. guidance.form=paper, "
-        "agents.0.airspeed_mps=20 or agents.uav1.goal=[900,900] (repeatable)",
+        "agents.0.airspeed_mps=20 or agents.uav1.goal=[900,900] (repeatable); for an "
+        "encounter file also scale.speed_mps=V (scale it so that the own UAV flies at V m/s: "
+        "speeds by k, distances by k^2, times by k), scale.ratio=K and encounter.own=NAME",
     )
     run.add_argument(
         "--engine",
