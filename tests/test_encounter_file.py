@@ -64,6 +64,8 @@ def test_rows_are_read_in_their_units_into_enu() -> None:
     np.testing.assert_allclose(own.velocity[0], [0.0, 100.0 * KNOT], atol=1e-12)
     np.testing.assert_allclose(other.velocity[0], [-80.0 * KNOT, 0.0], atol=1e-12)
     np.testing.assert_array_equal(other.line, [4, 6, 8, 10])
+    assert own.altitude is not None
+    np.testing.assert_allclose(own.altitude, 1000.0 * FOOT)
 
 
 def test_lat_lon_are_converted_about_the_own_first_position() -> None:

@@ -19,17 +19,26 @@ unmitigated, both straight at constant velocity, the closest approach is then ``
 ``T``. When the relative velocity is zero (same speed, zero angle) ``n`` is north. The
 goals lie on the straight tracks ``time_after_cpa`` seconds past the closest approach.
 A run lasts ``2 (T + time_after_cpa)`` seconds at most.
+
+Recorded encounters (:class:`~wingfield.campaign.spec.FileEncounter`) draw nothing: run
+``i`` flies imported file ``i mod F``, as imported (its duration, its intruders' recorded
+tracks), with the campaign's law and vehicle; only its fault levels and noise are its own.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from wingfield.campaign.spec import CampaignSpec, MultiEncounter, PairwiseEncounter
+from wingfield.campaign.spec import (
+    CampaignSpec,
+    FileEncounter,
+    MultiEncounter,
+    PairwiseEncounter,
+)
 from wingfield.geometry import FloatArray
 from wingfield.sim.scenario import default_goal_radius
 from wingfield.sim.world import World
@@ -239,6 +248,8 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
     BatchSetup
     """
     encounter = spec.encounter
+    if isinstance(encounter, FileEncounter):
+        return _file_batch(spec, encounter, run_ids)
     n_agents = encounter.n_agents
     n_obstacles = encounter.n_obstacles
     size = len(run_ids)
@@ -305,11 +316,6 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
     parameters: dict[str, FloatArray] = {
         key: np.array([values[key] for values in rows], dtype=np.float64) for key in rows[0]
     }
-    noise = parameters["position_noise_m"]
-    latency = parameters["latency_s"]
-    rate = parameters["update_rate_hz"]
-    with np.errstate(divide="ignore"):
-        period = np.where(rate > 0.0, np.rint(1.0 / (np.where(rate > 0, rate, 1.0) * spec.dt)), 1)
     radius = np.full((size, n_agents + n_obstacles), encounter.protected_radius)
     everyone = np.arange(n_agents, dtype=np.int64)
     world = World(
@@ -326,6 +332,52 @@ def sample_batch(spec: CampaignSpec, run_ids: NDArray[np.int64]) -> BatchSetup:
         laws=((spec.guidance, everyone),),
         vehicles=((spec.vehicle, everyone),),
     )
+    return _setup(spec, run_ids, world, parameters)
+
+
+def _file_batch(
+    spec: CampaignSpec, encounter: FileEncounter, run_ids: NDArray[np.int64]
+) -> BatchSetup:
+    """The runs of a recorded-encounter campaign: the imported files, in turn."""
+    count = len(encounter.scenarios)
+    chosen = [int(run_id) % count for run_id in run_ids.tolist()]
+    world = World.stack([World.from_scenario(encounter.scenarios[index]) for index in chosen])
+    everyone = np.arange(world.n_agents, dtype=np.int64)
+    goal_radius = np.vectorize(lambda speed: default_goal_radius(spec.vehicle, float(speed)))
+    world = replace(
+        world,
+        goal_radius=goal_radius(world.airspeed).astype(np.float64),
+        laws=((spec.guidance, everyone),),
+        vehicles=((spec.vehicle, everyone),),
+    )
+    rows = []
+    for run_id, index in zip(run_ids.tolist(), chosen, strict=True):
+        scenario = encounter.scenarios[index]
+        values = {
+            "encounter_index": float(index),
+            "own_airspeed_mps": scenario.agents[0].airspeed,
+            "duration_s": scenario.n_steps * spec.dt,
+        }
+        values.update(_fault_levels(spec, run_id))
+        rows.append(values)
+    parameters: dict[str, FloatArray] = {
+        key: np.array([values[key] for values in rows], dtype=np.float64) for key in rows[0]
+    }
+    return _setup(spec, run_ids, world, parameters)
+
+
+def _setup(
+    spec: CampaignSpec,
+    run_ids: NDArray[np.int64],
+    world: World,
+    parameters: dict[str, FloatArray],
+) -> BatchSetup:
+    """The batch of ``world`` with the fault levels and noise keys of its runs."""
+    noise = parameters["position_noise_m"]
+    latency = parameters["latency_s"]
+    rate = parameters["update_rate_hz"]
+    with np.errstate(divide="ignore"):
+        period = np.where(rate > 0.0, np.rint(1.0 / (np.where(rate > 0, rate, 1.0) * spec.dt)), 1)
     return BatchSetup(
         run_id=np.asarray(run_ids, dtype=np.int64),
         world=world,

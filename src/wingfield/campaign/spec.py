@@ -18,7 +18,7 @@ from wingfield.guidance.registry import build_law, law_values
 from wingfield.metrics.avoidability import DEFAULT_SENSING_RANGE
 from wingfield.models.protocol import VehicleModel
 from wingfield.models.registry import build_vehicle, vehicle_values
-from wingfield.sim.scenario import COORDINATE_LIMIT, SPEED_LIMIT
+from wingfield.sim.scenario import COORDINATE_LIMIT, SPEED_LIMIT, Scenario
 from wingfield.validation import (
     FieldError,
     check_fields,
@@ -43,6 +43,7 @@ __all__ = [
     "MAX_UPDATE_RATE",
     "CampaignSpec",
     "FaultSpec",
+    "FileEncounter",
     "MultiEncounter",
     "PairwiseEncounter",
 ]
@@ -215,6 +216,86 @@ class MultiEncounter:
 
 
 @dataclass(frozen=True, kw_only=True)
+class FileEncounter:
+    """Recorded encounters: a folder of encounter files, flown in turn (run ``i`` flies
+    file ``i mod F`` of the ``F`` files, sorted by name).
+
+    Each file is imported as ``wingfield run FILE`` does
+    (:mod:`wingfield.io.encounter_file`): the own aircraft flies the law toward where its
+    track ends, the others replay their tracks. The campaign file parser reads the files
+    (``scenarios``); every file of a folder must hold as many aircraft as the others.
+
+    Parameters
+    ----------
+    folder : str
+        As written in the campaign file (relative to it).
+    pattern : str
+        Which files of the folder (a glob pattern).
+    speed : float or None
+        Scale each encounter so that the own UAV flies at this speed [m/s] (``None``:
+        unscaled).
+    own : str
+        The aircraft that flies the law (``""``: the first of each file).
+    protected_radius : float
+        ``b`` of the own UAV and of every intruder [m].
+    files : tuple of str
+        The files' names, in run order.
+    digests : tuple of str
+        The SHA-256 of each file's bytes (part of the campaign's identity).
+    scenarios : tuple of Scenario
+        The imported encounters, one per file, flown with the campaign's law and vehicle.
+    """
+
+    folder: str = text()
+    pattern: str = text("*.daa", required=False)
+    speed: float | None = quantity(
+        None, unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True, optional=True
+    )
+    own: str = text("", required=False)
+    protected_radius: float = quantity(
+        30.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
+    files: tuple[str, ...] = ()
+    digests: tuple[str, ...] = ()
+    scenarios: tuple[Scenario, ...] = ()
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if not self.scenarios:
+            raise FieldError("folder", self.folder, f"holds no file matching {self.pattern!r}")
+        if not len(self.files) == len(self.digests) == len(self.scenarios):
+            raise FieldError("files", list(self.files), "needs one digest and scenario each")
+
+    @property
+    def kind(self) -> str:
+        """``"file"``."""
+        return "file"
+
+    @property
+    def n_agents(self) -> int:
+        """The own UAV."""
+        return 1
+
+    @property
+    def n_obstacles(self) -> int:
+        """The intruders of each file."""
+        return len(self.scenarios[0].obstacles)
+
+    def identity(self) -> dict[str, Any]:
+        """What determines the runs: the options, and each file's name and digest."""
+        return {
+            "kind": self.kind,
+            "folder": self.folder,
+            "pattern": self.pattern,
+            "speed": self.speed,
+            "own": self.own,
+            "protected_radius": self.protected_radius,
+            "files": list(self.files),
+            "digests": list(self.digests),
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
 class FaultSpec:
     """Surveillance faults on what each UAV perceives of the others (its tracks).
 
@@ -305,7 +386,9 @@ class CampaignSpec:
     name: str = text()
     runs: int = count()
     seed: int = count(low=0)
-    encounter: PairwiseEncounter | MultiEncounter = field(default_factory=PairwiseEncounter)
+    encounter: PairwiseEncounter | MultiEncounter | FileEncounter = field(
+        default_factory=PairwiseEncounter
+    )
     guidance: GuidanceLaw = field(default_factory=_default_law)
     vehicle: VehicleModel = field(default_factory=_default_vehicle)
     faults: FaultSpec = field(default_factory=FaultSpec)
@@ -324,6 +407,14 @@ class CampaignSpec:
                 "must not be 'none': every run is also flown unmitigated for comparison",
             )
         self._check_step()
+        if isinstance(self.encounter, FileEncounter) and self.runs % len(self.encounter.files):
+            count = len(self.encounter.files)
+            raise FieldError(
+                "runs",
+                self.runs,
+                f"must be a multiple of the {count} files of {self.encounter.folder!r} (run i "
+                "flies file i mod that count)",
+            )
         if self.runs > MAX_RUNS:
             raise FieldError("runs", self.runs, f"must be at most {MAX_RUNS:.0e}")
         if self.n_batches > MAX_BATCHES:
@@ -346,6 +437,8 @@ class CampaignSpec:
         """Two bodies closing at their top speeds cover at most the protected radius in
         one step (the rule of :meth:`~wingfield.sim.scenario.Scenario.longest_step`)."""
         encounter = self.encounter
+        if isinstance(encounter, FileEncounter):
+            return  # each imported scenario checked its own (Scenario.longest_step)
         if isinstance(encounter, PairwiseEncounter):
             closing = encounter.own_airspeed[1] + encounter.intruder_airspeed[1]
         else:
@@ -379,7 +472,9 @@ class CampaignSpec:
             "name": self.name,
             "runs": self.runs,
             "seed": self.seed,
-            "encounter": {"kind": self.encounter.kind, **asdict(self.encounter)},
+            "encounter": self.encounter.identity()
+            if isinstance(self.encounter, FileEncounter)
+            else {"kind": self.encounter.kind, **asdict(self.encounter)},
             "guidance": {"method": self.guidance.name, **law_values(self.guidance)},
             "vehicle": {"model": self.vehicle.name, **vehicle_values(self.vehicle)},
             "faults": asdict(self.faults),

@@ -9,6 +9,7 @@ declarations of the campaign's classes (:mod:`wingfield.io.schema`). See
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,6 +19,7 @@ from wingfield.campaign.spec import (
     DEFAULT_VOLUMES,
     CampaignSpec,
     FaultSpec,
+    FileEncounter,
     MultiEncounter,
     PairwiseEncounter,
 )
@@ -44,19 +46,70 @@ _SPEC_KEYS = {
     in ("name", "description", "runs", "seed", "dt", "batch_size", "bootstrap_samples")
 }
 _TOP_KEYS = (*_SPEC_KEYS, "encounter", "guidance", "vehicle", "faults", "volumes")
-_ENCOUNTERS: Mapping[str, type] = {"pairwise": PairwiseEncounter, "multi": MultiEncounter}
+_ENCOUNTERS: Mapping[str, type] = {
+    "pairwise": PairwiseEncounter,
+    "multi": MultiEncounter,
+    "file": FileEncounter,
+}
+_FILE_KEYS = {
+    name: key
+    for name, key in keys_of([FileEncounter]).items()
+    if key.field not in ("files", "digests", "scenarios")
+}
 _FAULT_KEYS = keys_of([FaultSpec])
 
 
-def _encounter(table: Mapping[str, object], where: Where) -> PairwiseEncounter | MultiEncounter:
+def _encounter(
+    table: Mapping[str, object], where: Where, dt: float
+) -> PairwiseEncounter | MultiEncounter | FileEncounter:
     kind = table.get("kind", "pairwise")
     if kind not in _ENCOUNTERS:
         raise where.error("kind", f"must be one of {', '.join(map(repr, _ENCOUNTERS))}", kind)
+    if kind == "file":
+        return _file_encounter(table, where, dt)
     cls = _ENCOUNTERS[str(kind)]
     keys = keys_of([cls])
     check_keys(table, where, ("kind", *keys))
     values = read_table(table, where, keys)
     return build(cls, values, keys, [(where, table)])  # type: ignore[no-any-return]
+
+
+def _file_encounter(table: Mapping[str, object], where: Where, dt: float) -> FileEncounter:
+    """The recorded encounters of ``[encounter] kind = "file"``: the folder's files,
+    imported (:func:`~wingfield.io.encounter_file.load_encounter_folder`)."""
+    from wingfield.io.encounter_file import load_encounter_folder
+
+    check_keys(table, where, ("kind", *_FILE_KEYS), required=("folder",))
+    values = read_table(table, where, _FILE_KEYS)
+    for key in _FILE_KEYS.values():
+        if key.field in values:
+            try:  # before the files are read with them
+                key.spec.check(key.field, values[key.field])
+            except FieldError as error:
+                raise restate(error, _FILE_KEYS, [(where, table)]) from None
+    folder_text = values["folder"]
+    folder = Path(where.source).parent / str(folder_text)
+    if not folder.is_dir():
+        raise where.error("folder", f"no such folder ({folder})", folder_text)
+    defaults = {item.name: item.default for item in dataclasses.fields(FileEncounter)}
+    pattern = str(values.get("pattern", defaults["pattern"]))
+    files, digests, scenarios = load_encounter_folder(
+        folder,
+        pattern,
+        dt=dt,
+        own=str(values["own"]) if values.get("own") else None,
+        speed=values.get("speed"),
+        protected_radius=float(values.get("protected_radius", defaults["protected_radius"])),
+    )
+    if not files:
+        raise where.error("folder", f"holds no file matching {pattern!r} ({folder})", folder_text)
+    encounter: FileEncounter = build(
+        FileEncounter,
+        {**values, "files": files, "digests": digests, "scenarios": scenarios},
+        _FILE_KEYS,
+        [(where, table)],
+    )
+    return encounter
 
 
 def _faults(table: Mapping[str, object], where: Where) -> FaultSpec:
@@ -110,8 +163,11 @@ def parse_campaign(data: Mapping[str, object], source: str) -> CampaignSpec:
         raise ScenarioError(source, "", "expected a table of campaign keys", data)
     check_keys(data, top, _TOP_KEYS, required=("name", "runs", "seed"))
     values: dict[str, Any] = read_table(data, top, _SPEC_KEYS)
+    dt = values.get(
+        "dt", {item.name: item.default for item in dataclasses.fields(CampaignSpec)}["dt"]
+    )
     values["encounter"] = _encounter(
-        table_of(data.get("encounter", {}), top, "encounter"), top.inside("encounter")
+        table_of(data.get("encounter", {}), top, "encounter"), top.inside("encounter"), dt
     )
     guidance = (top.inside("guidance"), table_of(data.get("guidance", {}), top, "guidance"))
     vehicle = (top.inside("vehicle"), table_of(data.get("vehicle", {}), top, "vehicle"))

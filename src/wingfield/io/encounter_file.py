@@ -24,7 +24,8 @@ uncertainty columns, are ignored):
 - ``time``.
 
 Altitudes and vertical speeds (``alt``, ``sz``, ``vs``, ``vz``) are not flown: wingfield
-is two-dimensional, so an encounter is its horizontal projection.
+is two-dimensional, so an encounter is its horizontal projection (``alt``, when present,
+is read and kept for information, :attr:`AircraftTrack.altitude`).
 
 Units (in brackets or bare, case-insensitive) are read from the second line and are never
 guessed: lengths ``m``, ``ft``, ``nmi``, ``km``; speeds ``m/s``, ``mps``, ``knot``
@@ -80,6 +81,7 @@ __all__ = [
     "geodetic_to_enu",
     "is_encounter_file",
     "load_encounter",
+    "load_encounter_folder",
     "parse_encounter",
     "read_encounter",
     "split_import_overrides",
@@ -211,6 +213,8 @@ class AircraftTrack:
         recorded otherwise).
     velocity : ndarray, shape (S, 2)
         ENU ground velocity [m/s].
+    altitude : ndarray, shape (S,), or None
+        The ``alt`` column [m], when there is one (not flown; for information).
     """
 
     name: str
@@ -218,6 +222,7 @@ class AircraftTrack:
     time: FloatArray
     position: FloatArray
     velocity: FloatArray
+    altitude: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,7 +327,7 @@ def parse_encounter(text: str, source: str) -> Encounter:
     if velocity is None:
         raise missing("pair for the velocity: trk and gs, or vx and vy")
     used = ["name", *position, *velocity, "time"]
-    if position == ("lat", "lon") and "alt" in columns:
+    if "alt" in columns:
         used.append("alt")
     scale: dict[str, float] = {}
     for column in used:
@@ -431,6 +436,7 @@ def _tracks(
                 time=column(values, "time").copy(),
                 position=np.ascontiguousarray(where),
                 velocity=np.ascontiguousarray(ground),
+                altitude=column(values, "alt").copy() if "alt" in numeric else None,
             )
         )
     return tuple(result)
@@ -455,6 +461,7 @@ def encounter_scenario_data(
     speed: float | None = None,
     ratio: float | None = None,
     name: str | None = None,
+    protected_radius: float = DEFAULT_AGENT_RADIUS,
 ) -> tuple[dict[str, Any], tuple[RecordedTrack, ...], float]:
     """The scenario of an encounter as the tables of a scenario file, the intruders'
     recorded tracks (in the order of ``obstacles``) and the speed ratio ``k``.
@@ -470,6 +477,8 @@ def encounter_scenario_data(
         Scale by this speed ratio ``k`` (not with ``speed``).
     name : str, optional
         The scenario's name (default: the file's stem).
+    protected_radius : float
+        ``b`` of the UAV and of every intruder [m].
 
     Raises
     ------
@@ -496,6 +505,9 @@ def encounter_scenario_data(
         raise ScenarioError(
             source, "--set scale.ratio", "give scale.speed_mps or scale.ratio, not both", ratio
         )
+    for key, value in (("scale.speed_mps", speed), ("scale.ratio", ratio)):
+        if value is not None and not (math.isfinite(value) and value > 0.0):
+            raise ScenarioError(source, f"--set {key}", "must be a positive number", value)
     k = 1.0 if speed is None and ratio is None else (ratio or (speed or 0.0) / initial_speed)
     origin = uav.position[0]
     start_time = float(uav.time[0])
@@ -512,7 +524,7 @@ def encounter_scenario_data(
             "goal": place(uav.position[-1]),
             "airspeed_mps": speed if speed is not None else k * initial_speed,
             "heading_deg": math.degrees(course),
-            "protected_radius_m": DEFAULT_AGENT_RADIUS,
+            "protected_radius_m": protected_radius,
         }
     ]
     obstacles = []
@@ -532,7 +544,7 @@ def encounter_scenario_data(
                 "id": aircraft.name,
                 "position": [float(v) for v in track.position_at(0.0)],
                 "velocity": [float(v) for v in track.velocity_at(0.0)],
-                "protected_radius_m": DEFAULT_AGENT_RADIUS,
+                "protected_radius_m": protected_radius,
             }
         )
     stem = name or Path(source).stem
@@ -557,6 +569,7 @@ def encounter_scenario(
     speed: float | None = None,
     ratio: float | None = None,
     name: str | None = None,
+    protected_radius: float = DEFAULT_AGENT_RADIUS,
 ) -> Scenario:
     """The :class:`Scenario` of an encounter (see the module docstring), with scenario-file
     ``overrides`` (``KEY=VALUE``, :func:`~wingfield.io.scenario_file.apply_overrides`)
@@ -570,7 +583,7 @@ def encounter_scenario(
         intruder's ``position`` or ``velocity`` (they come from its track) is refused.
     """
     data, tracks, _ = encounter_scenario_data(
-        encounter, own=own, speed=speed, ratio=ratio, name=name
+        encounter, own=own, speed=speed, ratio=ratio, name=name, protected_radius=protected_radius
     )
     source = encounter.source
     scenario = parse_scenario(apply_overrides(data, overrides, source), source)
@@ -652,3 +665,57 @@ def load_encounter(path: str | os.PathLike[str], overrides: Sequence[str] = ()) 
     source = os.fspath(path)
     options, rest = split_import_overrides(overrides, source)
     return encounter_scenario(read_encounter(source), rest, **options)
+
+
+def load_encounter_folder(
+    folder: Path,
+    pattern: str,
+    *,
+    dt: float,
+    own: str | None = None,
+    speed: float | None = None,
+    protected_radius: float = DEFAULT_AGENT_RADIUS,
+) -> tuple[tuple[str, ...], tuple[str, ...], tuple[Scenario, ...]]:
+    """Import every file of ``folder`` matching ``pattern``, sorted by name, with time step
+    ``dt`` [s] (a campaign's recorded encounters).
+
+    Returns
+    -------
+    files, digests, scenarios : tuple
+        The file names, the SHA-256 of each file's bytes, and each file's scenario.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the bad file (see :func:`parse_encounter`), or a file that holds another
+        number of aircraft than the first (a campaign batch flies one shape).
+    """
+    import hashlib
+
+    paths = sorted(path for path in folder.glob(pattern) if path.is_file())
+    files: list[str] = []
+    digests: list[str] = []
+    scenarios: list[Scenario] = []
+    for path in paths:
+        source = os.fspath(path)
+        text = read_text_file(path, source)
+        encounter = parse_encounter(text, source)
+        scenario = encounter_scenario(
+            encounter,
+            [f"dt_s={dt!r}"],
+            own=own,
+            speed=speed,
+            protected_radius=protected_radius,
+        )
+        if scenarios and len(scenario.obstacles) != len(scenarios[0].obstacles):
+            raise ScenarioError(
+                source,
+                "",
+                f"holds {len(scenario.obstacles) + 1} aircraft and {files[0]} "
+                f"{len(scenarios[0].obstacles) + 1}: the files of a campaign's folder must "
+                "hold as many aircraft each",
+            )
+        files.append(path.name)
+        digests.append(hashlib.sha256(text.encode("utf-8")).hexdigest())
+        scenarios.append(scenario)
+    return tuple(files), tuple(digests), tuple(scenarios)
