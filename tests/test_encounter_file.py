@@ -68,6 +68,26 @@ def test_rows_are_read_in_their_units_into_enu() -> None:
     np.testing.assert_allclose(own.altitude, 1000.0 * FOOT)
 
 
+def test_velocity_columns_and_metres_give_the_same_scenario(tmp_path: Path) -> None:
+    encounter = parse_encounter(CROSSING, "enc.daa")
+    lines = ["NAME east north vx vy time", "unitless [m] [m] [m/s] [m/s] [s]"]
+    for number in range(4):
+        for aircraft in encounter.aircraft:
+            east, north = aircraft.position[number]
+            vx, vy = aircraft.velocity[number]
+            time = aircraft.time[number]
+            values = (float(v) for v in (east, north, vx, vy, time))
+            lines.append(" ".join([aircraft.name, *map(repr, values)]))
+    metric = load_encounter(_write(tmp_path, "\n".join(lines), "metric.csv"), ["dt_s=0.1"])
+    feet = load_encounter(_write(tmp_path, CROSSING), ["dt_s=0.1"])
+    assert metric.agents[0].goal == pytest.approx(feet.agents[0].goal)
+    assert metric.agents[0].initial_course() == pytest.approx(feet.agents[0].initial_course())
+    metric_track, feet_track = metric.obstacles[0].track, feet.obstacles[0].track
+    assert metric_track is not None and feet_track is not None
+    np.testing.assert_allclose(metric_track.position, feet_track.position)
+    assert metric_track.end_velocity == pytest.approx(feet_track.end_velocity)
+
+
 def test_lat_lon_are_converted_about_the_own_first_position() -> None:
     # 0.01 deg north and east of (45 N, 7 E): the meridian and the parallel radii of WGS-84
     text = (

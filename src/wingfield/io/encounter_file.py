@@ -78,6 +78,7 @@ __all__ = [
     "AircraftTrack",
     "Encounter",
     "encounter_scenario",
+    "encounter_scenario_data",
     "geodetic_to_enu",
     "is_encounter_file",
     "load_encounter",
