@@ -222,7 +222,7 @@ def test_bad_rows_and_values_are_refused_naming_line_and_column(tmp_path: Path) 
 
 
 def test_overriding_an_intruders_position_is_refused(tmp_path: Path) -> None:
-    error = _error(tmp_path, CROSSING, ("obstacles.Other.position=[0,0]",))
+    error = _error(tmp_path, CROSSING, ("obstacles.Other.position=[500,500]",))
     assert error.field == "obstacles[0].position"
 
 
