@@ -14,7 +14,6 @@ from wingfield.cli import main
 from wingfield.commands.common import EXIT_BAD_INPUT
 from wingfield.io.encounter_file import (
     DURATION_FACTOR,
-    geodetic_to_enu,
     load_encounter,
     parse_encounter,
     read_encounter,
@@ -107,22 +106,29 @@ def test_lat_lon_are_converted_about_the_own_first_position() -> None:
     assert east.position[0, 0] == pytest.approx(parallel * step, rel=1e-4)
 
 
-def test_geodetic_to_enu_keeps_distances_of_the_earth_centred_frame() -> None:
-    rng = np.random.default_rng(3)
-    lat = np.radians(rng.uniform(-60.0, 60.0, 20))
-    lon = np.radians(rng.uniform(-170.0, 170.0, 20))
-    height = rng.uniform(0.0, 3000.0, 20)
-    origin = (float(lat[0]), float(lon[0]), float(height[0]))
-    enu = geodetic_to_enu(lat, lon, height, origin)
-    other = geodetic_to_enu(lat, lon, height, (float(lat[1]), float(lon[1]), float(height[1])))
-    # a rotation and a translation: pairwise distances agree whatever the origin
-    np.testing.assert_allclose(
-        np.linalg.norm(enu[:, None] - enu[None], axis=-1),
-        np.linalg.norm(other[:, None] - other[None], axis=-1),
-        rtol=1e-9,
-        atol=1e-6,
+def test_lat_lon_columns_are_read_about_the_first_sample_on_the_ellipsoid(
+    tmp_path: Path,
+) -> None:
+    # two aircraft 0.01 deg of latitude and of longitude apart at 52 deg north
+    text = (
+        "NAME, lat, lon, alt, trk, gs, vs, time\n"
+        "unitless, [deg], [deg], [m], [deg], [m/s], [m/s], [s]\n"
+        "own, 52.0, 5.0, 100, 0, 40, 0, 0\n"
+        "own, 52.01, 5.0, 100, 0, 40, 0, 10\n"
+        "intruder, 52.01, 5.01, 100, 270, 40, 0, 0\n"
+        "intruder, 52.01, 5.0, 100, 270, 40, 0, 10\n"
     )
-    np.testing.assert_allclose(enu[0], 0.0, atol=1e-9)
+    (own, intruder) = read_encounter(_write(tmp_path, text)).aircraft
+    np.testing.assert_allclose(own.position[0], 0.0, atol=1e-9)
+    # the ellipsoid's meridional radius of curvature at 52 deg
+    a, e2, latitude = 6378137.0, 0.00669437999014, math.radians(52.0)
+    m = a * (1.0 - e2) / (1.0 - e2 * math.sin(latitude) ** 2) ** 1.5
+    step = math.radians(0.01)
+    assert intruder.position[0, 1] == pytest.approx(m * step, rel=1e-4)
+    # east along the parallel of 52.01 deg, where the intruder is
+    beside = math.radians(52.01)
+    n = a / math.sqrt(1.0 - e2 * math.sin(beside) ** 2)
+    assert intruder.position[0, 0] == pytest.approx(n * math.cos(beside) * step, rel=1e-4)
 
 
 def test_scale_maps_speeds_by_k_distances_by_k_squared_and_times_by_k(tmp_path: Path) -> None:

@@ -341,3 +341,33 @@ def test_bad_animation_and_export_options_are_refused_before_any_work(
     assert captured.out == ""
     assert not out.exists()  # nothing written
     assert time.perf_counter() - started < 5.0  # nothing flown
+
+
+def test_an_intruder_replaying_a_turn_is_exported_turning() -> None:
+    from wingfield.sim.scenario import AgentSpec, ObstacleSpec, Scenario
+    from wingfield.sim.track import RecordedTrack
+
+    # east at 20 m/s for 10 s, then north: every sample exported, the course following
+    track = RecordedTrack(
+        time=np.array([0.0, 10.0, 20.0]),
+        position=np.array([[-100.0, 400.0], [100.0, 400.0], [100.0, 600.0]]),
+        start_velocity=(20.0, 0.0),
+        end_velocity=(0.0, 20.0),
+    )
+    intruder = ObstacleSpec(
+        id="intruder",
+        position=(-100.0, 400.0),
+        velocity=(20.0, 0.0),
+        protected_radius=30.0,
+        track=track,
+    )
+    agent = AgentSpec(id="uav1", start=(0.0, 0.0), goal=(0.0, -800.0))
+    trajectory = simulate(
+        Scenario(name="turn", duration=20.0, agents=(agent,), obstacles=(intruder,))
+    )
+    (_, exported) = body_tracks(trajectory)
+    assert exported.kind == "intruder"
+    assert exported.time.size == trajectory.time.size
+    np.testing.assert_allclose(exported.position, track.position_at(exported.time), atol=1e-9)
+    assert exported.course[0] == pytest.approx(0.0)
+    assert exported.course[-1] == pytest.approx(math.pi / 2)

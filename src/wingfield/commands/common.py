@@ -145,8 +145,7 @@ class Progress:
         total = f"/{self.total}" if self.total else ""
         units = self.unit[:-1] + "ies" if self.unit.endswith("y") else self.unit + "s"
         print(
-            f"{self.description}: {self.done}{total} {units}{share}, "
-            f"{now - self._start:.0f} s",
+            f"{self.description}: {self.done}{total} {units}{share}, {now - self._start:.0f} s",
             file=self.stream,
             flush=True,
         )

@@ -65,6 +65,7 @@ from typing import Any
 import numpy as np
 
 from wingfield.geometry import FloatArray
+from wingfield.io.geodesy import GeoOrigin
 from wingfield.io.scenario_file import apply_overrides, parse_scenario, read_text_file
 from wingfield.io.schema import ScenarioError, is_number
 from wingfield.sim.scenario import DEFAULT_AGENT_RADIUS, DEFAULT_DT, Scenario
@@ -79,7 +80,6 @@ __all__ = [
     "Encounter",
     "encounter_scenario",
     "encounter_scenario_data",
-    "geodetic_to_enu",
     "is_encounter_file",
     "load_encounter",
     "load_encounter_folder",
@@ -133,69 +133,6 @@ _POSITIONS = (("lat", "lon"), ("sx", "sy"), ("east", "north"))
 _VELOCITIES = (("trk", "gs"), ("vx", "vy"))
 _SEPARATOR = re.compile(r"[,\s]+")
 _BRACKETS = re.compile(r"^\[(.*)\]$")
-
-# WGS-84
-_SEMI_MAJOR = 6378137.0
-_FLATTENING = 1.0 / 298.257223563
-_ECCENTRICITY_SQUARED = _FLATTENING * (2.0 - _FLATTENING)
-
-
-def geodetic_to_enu(
-    latitude: FloatArray,
-    longitude: FloatArray,
-    altitude: FloatArray,
-    origin: tuple[float, float, float],
-) -> FloatArray:
-    """East, north and up ``(..., 3)`` [m] of geodetic points about an origin, on the
-    WGS-84 ellipsoid, through Earth-centred Earth-fixed coordinates (exact, no flat-Earth
-    approximation).
-
-    Parameters
-    ----------
-    latitude, longitude : ndarray, shape (...)
-        [rad]
-    altitude : ndarray, shape (...)
-        Height above the ellipsoid [m].
-    origin : tuple of float
-        Latitude [rad], longitude [rad] and height [m] of the tangent point.
-
-    Examples
-    --------
-    >>> enu = geodetic_to_enu(np.array(0.0), np.array(1e-3), np.array(0.0), (0.0, 0.0, 0.0))
-    >>> bool(abs(enu[0] - 6378137.0 * math.sin(1e-3)) < 1e-6)
-    True
-    """
-
-    def ecef(lat: FloatArray, lon: FloatArray, height: FloatArray) -> FloatArray:
-        sin_lat = np.sin(lat)
-        normal = _SEMI_MAJOR / np.sqrt(1.0 - _ECCENTRICITY_SQUARED * sin_lat**2)
-        return np.stack(
-            (
-                (normal + height) * np.cos(lat) * np.cos(lon),
-                (normal + height) * np.cos(lat) * np.sin(lon),
-                (normal * (1.0 - _ECCENTRICITY_SQUARED) + height) * sin_lat,
-            ),
-            axis=-1,
-        )
-
-    lat0, lon0, height0 = origin
-    delta = ecef(np.asarray(latitude), np.asarray(longitude), np.asarray(altitude)) - ecef(
-        np.asarray(lat0), np.asarray(lon0), np.asarray(height0)
-    )
-    dx, dy, dz = np.moveaxis(delta, -1, 0)
-    east = -math.sin(lon0) * dx + math.cos(lon0) * dy
-    north = (
-        -math.sin(lat0) * math.cos(lon0) * dx
-        - math.sin(lat0) * math.sin(lon0) * dy
-        + math.cos(lat0) * dz
-    )
-    up = (
-        math.cos(lat0) * math.cos(lon0) * dx
-        + math.cos(lat0) * math.sin(lon0) * dy
-        + math.sin(lat0) * dz
-    )
-    result: FloatArray = np.stack((east, north, up), axis=-1)
-    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -402,7 +339,8 @@ def _tracks(
     position: tuple[str, str],
     velocity: tuple[str, str],
 ) -> tuple[AircraftTrack, ...]:
-    """The aircraft of the parsed rows, positions in ENU (see :func:`geodetic_to_enu`)."""
+    """The aircraft of the parsed rows, positions in ENU (latitudes and longitudes about
+    the first aircraft's first sample, :class:`~wingfield.io.geodesy.GeoOrigin`)."""
     arrays = {
         name: np.array([row for _, row in samples], dtype=np.float64)
         for name, samples in rows.items()
@@ -416,12 +354,20 @@ def _tracks(
     origin = None
     if position == ("lat", "lon"):
         height = column(first, "alt")[0] if "alt" in numeric else 0.0
-        origin = (float(column(first, "lat")[0]), float(column(first, "lon")[0]), float(height))
+        origin = GeoOrigin(
+            math.degrees(float(column(first, "lat")[0])),
+            math.degrees(float(column(first, "lon")[0])),
+            float(height),
+        )
     result = []
     for name, values in arrays.items():
         if origin is not None:
             height = column(values, "alt") if "alt" in numeric else np.zeros(len(values))
-            enu = geodetic_to_enu(column(values, "lat"), column(values, "lon"), height, origin)
+            latitude, longitude = (
+                np.degrees(column(values, "lat")),
+                np.degrees(column(values, "lon")),
+            )
+            enu = origin.to_enu(latitude, longitude, height)
             where = enu[:, :2]
         else:
             where = np.stack((column(values, position[0]), column(values, position[1])), -1)

@@ -8,12 +8,12 @@ convert between the two about a :class:`~wingfield.io.geodesy.GeoOrigin`.
 Which samples a track has: an agent every sample up to and including the one where it
 stopped (its arrival); an obstacle, static or moving on its straight line, the first and
 the last sample of the run (every viewer interpolates linearly between the samples of a
-track, which is exactly the obstacle's motion).
+track, which is exactly the obstacle's motion); an intruder replaying a recorded track,
+every sample, with its course along the recorded segment.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from datetime import UTC, datetime
 
@@ -139,17 +139,21 @@ def body_tracks(trajectory: Trajectory, *, altitude: float = DEFAULT_ALTITUDE) -
         )
     ends = [0, trajectory.time.size - 1] if trajectory.time.size > 1 else [0]
     for index, obstacle in enumerate(trajectory.scenario.obstacles):
-        moving = bool(np.any(np.asarray(obstacle.velocity) != 0.0))
-        course = math.atan2(obstacle.velocity[1], obstacle.velocity[0]) if moving else 0.0
+        moving = not obstacle.static
+        # a straight line needs its two ends; a recorded track every sample
+        samples = ends if obstacle.track is None else list(range(trajectory.time.size))
+        time = trajectory.time[samples]
+        velocity = obstacle.velocity_at(time)
+        course = np.arctan2(velocity[:, 1], velocity[:, 0]) if moving else np.zeros(time.size)
         tracks.append(
             BodyTrack(
                 id=obstacle.id,
                 kind="intruder" if moving else "obstacle",
-                time=trajectory.time[ends].copy(),
-                position=trajectory.obstacle_position[ends, index].copy(),
-                up=np.full(len(ends), float(altitude) if moving else 0.0),
-                course=np.full(len(ends), course),
-                bank=np.zeros(len(ends)),
+                time=time.copy(),
+                position=trajectory.obstacle_position[samples, index].copy(),
+                up=np.full(time.size, float(altitude) if moving else 0.0),
+                course=course,
+                bank=np.zeros(time.size),
                 protected_radius=float(obstacle.protected_radius),
             )
         )

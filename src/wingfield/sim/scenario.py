@@ -215,6 +215,12 @@ class ObstacleSpec:
         """Whether it stands still."""
         return self.track is None and self.velocity == (0.0, 0.0)
 
+    def top_speed(self) -> float:
+        """Its largest speed [m/s]: along its recorded track, or its constant one."""
+        if self.track is not None:
+            return self.track.top_speed()
+        return math.hypot(*self.velocity)
+
     def position_at(self, time: FloatArray) -> FloatArray:
         """Its positions ``(T, 2)`` [m] at times ``(T,)`` [s]."""
         at = np.asarray(time, dtype=np.float64)
@@ -298,7 +304,7 @@ class Scenario:
         sample; and a UAV covers at most its goal radius, so it cannot step over its goal.
         """
         speeds = [agent.airspeed for agent in self.agents]
-        speeds += [math.hypot(*obstacle.velocity) for obstacle in self.obstacles]
+        speeds += [obstacle.top_speed() for obstacle in self.obstacles]
         fastest = int(np.argmax(speeds[: len(self.agents)]))
         others = speeds[:fastest] + speeds[fastest + 1 :]
         closing = speeds[fastest] + max(others, default=0.0)

@@ -13,6 +13,7 @@ This is the one home of where a recorded body is at a given time;
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +84,14 @@ class RecordedTrack:
             raise ValueError("a track of one sample needs one velocity")
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "position", position)
+
+    def top_speed(self) -> float:
+        """The largest speed along the track [m/s]: of its segments and its end velocities."""
+        speeds = [math.hypot(*self.start_velocity), math.hypot(*self.end_velocity)]
+        if self.time.size > 1:
+            segment = np.diff(self.position, axis=0) / np.diff(self.time)[:, None]
+            speeds.append(float(np.hypot(segment[:, 0], segment[:, 1]).max()))
+        return max(speeds)
 
     def _segment(self, at: FloatArray) -> FloatArray:
         """Index of the segment ``[time[i], time[i + 1])`` holding each time, clipped."""

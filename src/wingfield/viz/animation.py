@@ -311,13 +311,11 @@ def animate_trajectory(
         map_ax.plot(*goal, marker="*", color=colours[index], markersize=9, markeredgecolor="k")
 
     # obstacles: circles, and glyphs for the moving ones
-    moving = np.array(
-        [np.any(np.asarray(o.velocity) != 0.0) for o in scenario.obstacles], dtype=bool
-    )
+    moving = np.array([not o.static for o in scenario.obstacles], dtype=bool)
     obstacle_radii = np.array([o.protected_radius for o in scenario.obstacles], dtype=float)
-    obstacle_course = np.array(
-        [math.atan2(o.velocity[1], o.velocity[0]) for o in scenario.obstacles], dtype=float
-    )
+    # (T, M): an intruder replaying a recorded track turns with it
+    obstacle_velocity = trajectory.body_velocity[:, len(scenario.agents) :]
+    obstacle_course = np.arctan2(obstacle_velocity[..., 1], obstacle_velocity[..., 0])
     obstacle_circles = EllipseCollection(
         2.0 * obstacle_radii,
         2.0 * obstacle_radii,
@@ -432,7 +430,11 @@ def animate_trajectory(
             obstacle_circles.set_offsets(obstacles)
             if np.any(moving):
                 intruders.set_verts(
-                    list(_glyphs(obstacles[moving], obstacle_course[moving], intruder_length))
+                    list(
+                        _glyphs(
+                            obstacles[moving], obstacle_course[sample][moving], intruder_length
+                        )
+                    )
                 )
         agent_circles.set_offsets(position)
         glyphs.set_verts(list(_glyphs(position, trajectory.course[sample], agent_length)))
