@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from wingfield.campaign.sampling import sample_batch
@@ -314,6 +314,7 @@ def test_generated_scenario_documents(document: dict[str, Any]) -> None:
 
 @fuzz
 @given(campaign_documents)
+@example({"name": "fuzz", "runs": 0, "seed": 0, "encounter": {"kind": []}})  # was a TypeError
 def test_generated_campaign_documents(document: dict[str, Any]) -> None:
     campaign_text(toml_document(document))
 
@@ -360,6 +361,10 @@ def test_mutated_builtin_scenarios(text: str) -> None:
 
 @fuzz
 @given(mutated(CAMPAIGN_TEXTS))
+@example(  # min_start_separation squared overflowed (OverflowError)
+    'name = "six"\nruns = 20\nseed = 3\n[encounter]\nkind = "multi"\nagents = 6\n'
+    "min_start_separation_m = 1.3407807929942597e+154\n"
+)
 def test_mutated_example_campaigns(text: str) -> None:
     campaign_text(text)
 

@@ -175,8 +175,10 @@ class MultiEncounter:
     protected_radius: float = quantity(
         30.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
     )
-    min_start_separation: float = quantity(200.0, unit="m", low=0.0)
-    min_path_length: float = quantity(1000.0, unit="m", low=0.0, low_open=True)
+    min_start_separation: float = quantity(200.0, unit="m", low=0.0, high=COORDINATE_LIMIT)
+    min_path_length: float = quantity(
+        1000.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)

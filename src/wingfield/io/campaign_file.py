@@ -63,7 +63,7 @@ def _encounter(
     table: Mapping[str, object], where: Where, dt: float
 ) -> PairwiseEncounter | MultiEncounter | FileEncounter:
     kind = table.get("kind", "pairwise")
-    if kind not in _ENCOUNTERS:
+    if not isinstance(kind, str) or kind not in _ENCOUNTERS:
         raise where.error("kind", f"must be one of {', '.join(map(repr, _ENCOUNTERS))}", kind)
     if kind == "file":
         return _file_encounter(table, where, dt)
