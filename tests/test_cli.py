@@ -486,7 +486,7 @@ def write(tmp_path: Path, name: str, text: str | bytes) -> Path:
         (
             "negative.toml",
             MINI.replace("goal = [400.0, 0.0]", "goal = [400.0, 0.0]\nairspeed_mps = -3.0"),
-            ["agents[0].airspeed_mps", "must lie in (0, 1000] m/s", "-3.0"],
+            ["agents[0].airspeed_mps", "must lie in [1, 1000] m/s", "-3.0"],
         ),
         (
             "radius.toml",
@@ -565,7 +565,7 @@ def test_run_unknown_built_in_name_lists_the_built_ins(
         ("guidance.khatib_gain=3", ["guidance.khatib_gain", "a key of method 'khatib'", "3"]),
         ("guidance.roll_damping=90", ["guidance.roll_damping", "[vehicle] table", "90"]),
         ("vehicle.model=rigid", ["vehicle.model", "'kinematic'", "'rigid'"]),
-        ("vehicle.roll_stiffness=-1", ["vehicle.roll_stiffness", "must be positive", "-1"]),
+        ("vehicle.roll_stiffness=-1", ["vehicle.roll_stiffness", "must lie in (0, 1e+06]", "-1"]),
     ],
 )
 def test_run_bad_set_exits_2_with_one_line(

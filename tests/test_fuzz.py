@@ -308,6 +308,17 @@ campaign_documents = st.fixed_dictionaries(
 
 @fuzz
 @given(scenario_documents)
+@example(  # a roll loop of stiffness 8.7e80 overflowed its integration: NaN positions
+    {
+        "name": "fuzz",
+        "duration_s": 1.0,
+        "agents": [
+            {"id": "uav1", "start": [0.0, 0.0], "goal": [0.0, 99.0]},
+            {"id": "uav2", "start": [0.0, 99.0], "goal": [0.0, 0.0]},
+        ],
+        "vehicle": {"roll_stiffness": 8.705318207695486e80},
+    }
+)
 def test_generated_scenario_documents(document: dict[str, Any]) -> None:
     scenario_text(toml_document(document))
 
@@ -355,6 +366,9 @@ def mutated(draw: Callable[..., Any], texts: list[str]) -> str:
 
 @fuzz
 @given(mutated(SCENARIO_TEXTS))
+@example(  # a denormal airspeed: g / V overflowed, NaN positions
+    builtin_scenario_path_text("head-on").replace("airspeed_mps = 15.0", "airspeed_mps = 2.2e-313")
+)
 def test_mutated_builtin_scenarios(text: str) -> None:
     scenario_text(text)
 

@@ -81,7 +81,11 @@ def refused(
             "obstacles.tower.velocity=[1e308,1e308]",
             ["obstacles[0].velocity: must have components within +-1000 m/s", "1e+308"],
         ),
-        ("agents.uav1.airspeed_mps=1e6", ["agents[0].airspeed_mps: must lie in (0, 1000]"]),
+        ("agents.uav1.airspeed_mps=1e6", ["agents[0].airspeed_mps: must lie in [1, 1000] m/s"]),
+        # below any fixed-wing's airspeed (a denormal overflowed g / V)
+        ("agents.uav1.airspeed_mps=2.2e-313", ["agents[0].airspeed_mps: must lie in [1, 1000]"]),
+        # a roll loop too stiff to integrate (8.7e80 gave NaN positions)
+        ("vehicle.roll_stiffness=8.7e80", ["vehicle.roll_stiffness: must lie in (0, 1e+06]"]),
         # names that print as something else
         ('name="uav\\u0000one"', ["name: must not hold control or formatting", "U+0000 at 3"]),
         ('agents.uav1.id="uav\\u202e1"', ["agents[0].id: must not hold control", "U+202E at 3"]),

@@ -644,13 +644,6 @@ def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> No
         ),
         ("duration_s = 200", "duration_s = 0", "duration_s", 0),
         ("dt_s = 0.1", "dt_s = -0.1", "dt_s", -0.1),
-        ("roll_damping = 90.0", "roll_damping = 0", "vehicle.roll_damping", 0),
-        (
-            "roll_stiffness = 2500.0",
-            "roll_stiffness = -1",
-            "agents[0].vehicle.roll_stiffness",
-            -1,
-        ),
         (
             "roll_damping = 90.0",
             "roll_damping = 90.0\nmax_substep_s = 0.0",
@@ -1291,3 +1284,23 @@ def test_the_readme_scenario_example_parses_to_what_its_comments_say() -> None:
     assert agent.vehicle.max_bank == pytest.approx(math.radians(35.0))
     assert agent.course == pytest.approx(math.radians(45.0))
     assert scenario.obstacles[0].protected_radius == 11.0
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "value", "problem"),
+    [
+        ("roll_damping = 90.0", "roll_damping = 0", "vehicle.roll_damping", 0, "(0, 10000] 1/s"),
+        (
+            "roll_stiffness = 2500.0",
+            "roll_stiffness = -1",
+            "agents[0].vehicle.roll_stiffness",
+            -1,
+            "(0, 1e+06] 1/s^2",
+        ),
+    ],
+)
+def test_roll_loop_out_of_range(
+    tmp_path: Path, old: str, new: str, field: str, value: object, problem: str
+) -> None:
+    error = assert_field_error(tmp_path, edited(old, new), field, value, "must lie in")
+    assert error.problem == f"must lie in {problem}"

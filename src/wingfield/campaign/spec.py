@@ -18,7 +18,7 @@ from wingfield.guidance.registry import build_law, law_values
 from wingfield.metrics.avoidability import DEFAULT_SENSING_RANGE
 from wingfield.models.protocol import VehicleModel
 from wingfield.models.registry import build_vehicle, vehicle_values
-from wingfield.sim.scenario import COORDINATE_LIMIT, SPEED_LIMIT, Scenario
+from wingfield.sim.scenario import COORDINATE_LIMIT, MIN_AIRSPEED, SPEED_LIMIT, Scenario
 from wingfield.validation import (
     FieldError,
     check_fields,
@@ -105,10 +105,10 @@ class PairwiseEncounter:
 
     intruder: str = choice("non-cooperative", INTRUDER_KINDS)
     own_airspeed: tuple[float, float] = span(
-        (12.0, 25.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+        (12.0, 25.0), unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT
     )
     intruder_airspeed: tuple[float, float] = span(
-        (10.0, 30.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+        (10.0, 30.0), unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT
     )
     crossing_angle: tuple[float, float] = span((0.0, math.pi), unit="rad", low=0.0, high=math.pi)
     miss_distance: tuple[float, float] = span(
@@ -170,7 +170,7 @@ class MultiEncounter:
     agents: int = count(4, low=2, high=MAX_CAMPAIGN_AGENTS)
     area: float = quantity(2000.0, unit="m", low=0.0, high=2.0 * COORDINATE_LIMIT, low_open=True)
     airspeed: tuple[float, float] = span(
-        (12.0, 25.0), unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
+        (12.0, 25.0), unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT
     )
     protected_radius: float = quantity(
         30.0, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
@@ -252,7 +252,7 @@ class FileEncounter:
     folder: str = text()
     pattern: str = text("*.daa", required=False)
     speed: float | None = quantity(
-        None, unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True, optional=True
+        None, unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT, optional=True
     )
     own: str = text("", required=False)
     protected_radius: float = quantity(

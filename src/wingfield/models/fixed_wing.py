@@ -41,10 +41,18 @@ from wingfield.models.autopilot import HeadingAutopilot
 from wingfield.models.protocol import FixedWingState
 from wingfield.validation import check_fields, quantity
 
+#: The stiffest and the most damped roll loop a model may have: a natural frequency of
+#: 1000 rad/s, far beyond any airframe, within what the loop's exact integration over a
+#: sub-step can represent.
+MAX_ROLL_STIFFNESS = 1e6
+MAX_ROLL_DAMPING = 1e4
+
 #: A roll response over one sub-step: ``(bank, roll_rate, command) -> (bank, roll_rate)``.
 RollResponse = Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
 
 __all__ = [
+    "MAX_ROLL_DAMPING",
+    "MAX_ROLL_STIFFNESS",
     "BankToTurnModel",
     "CoordinatedTurn",
     "RollResponse",
@@ -251,9 +259,10 @@ class CoordinatedTurn(BankToTurnModel):
     Parameters
     ----------
     roll_stiffness : float
-        ``P`` of the roll loop [1/s^2] (MATLAB's 3402.97).
+        ``P`` of the roll loop [1/s^2] (MATLAB's 3402.97), at most
+        :data:`MAX_ROLL_STIFFNESS`.
     roll_damping : float
-        ``D`` of the roll loop [1/s] (MATLAB's 116.67).
+        ``D`` of the roll loop [1/s] (MATLAB's 116.67), at most :data:`MAX_ROLL_DAMPING`.
     max_substep : float
         Longest integration sub-step [s].
     autopilot : HeadingAutopilot
@@ -262,8 +271,12 @@ class CoordinatedTurn(BankToTurnModel):
         [m/s^2]
     """
 
-    roll_stiffness: float = quantity(3402.97, unit="1/s^2", low=0.0, low_open=True)
-    roll_damping: float = quantity(116.67, unit="1/s", low=0.0, low_open=True)
+    roll_stiffness: float = quantity(
+        3402.97, unit="1/s^2", low=0.0, high=MAX_ROLL_STIFFNESS, low_open=True
+    )
+    roll_damping: float = quantity(
+        116.67, unit="1/s", low=0.0, high=MAX_ROLL_DAMPING, low_open=True
+    )
     max_substep: float = quantity(0.005, unit="s", low=0.0, low_open=True)
     autopilot: HeadingAutopilot = field(default_factory=HeadingAutopilot)
     gravity: float = GRAVITY

@@ -29,6 +29,7 @@ __all__ = [
     "DEFAULT_AIRSPEED",
     "DEFAULT_DT",
     "MAX_STEPS",
+    "MIN_AIRSPEED",
     "MIN_GOAL_RADIUS",
     "SPEED_LIMIT",
     "AgentSpec",
@@ -59,6 +60,9 @@ MAX_STEPS = 1e9
 COORDINATE_LIMIT = 1e6
 #: The largest speed of a body, per component of a velocity and as an airspeed [m/s].
 SPEED_LIMIT = 1e3
+#: The slowest airspeed of a UAV [m/s]: below it no fixed-wing flies (and turn rates
+#: g tan(bank) / V overflow).
+MIN_AIRSPEED = 1.0
 
 
 def default_goal_radius(vehicle: VehicleModel, airspeed: float) -> float:
@@ -113,7 +117,7 @@ class AgentSpec:
     start, goal : tuple of float
         ENU positions [m], each coordinate within :data:`COORDINATE_LIMIT`.
     airspeed : float
-        [m/s], positive, at most :data:`SPEED_LIMIT` and constant (default
+        [m/s], from :data:`MIN_AIRSPEED` to :data:`SPEED_LIMIT`, constant (default
         :data:`DEFAULT_AIRSPEED`).
     protected_radius : float
         ``b`` that the others' fields use for this UAV [m], positive (default
@@ -131,9 +135,7 @@ class AgentSpec:
     id: str = text()
     start: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
     goal: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
-    airspeed: float = quantity(
-        DEFAULT_AIRSPEED, unit="m/s", low=0.0, high=SPEED_LIMIT, low_open=True
-    )
+    airspeed: float = quantity(DEFAULT_AIRSPEED, unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT)
     protected_radius: float = quantity(DEFAULT_AGENT_RADIUS, unit="m", low=0.0, low_open=True)
     course: float | None = quantity(None, unit="rad", file_name="heading", optional=True)
     goal_radius: float | None = quantity(None, unit="m", low=0.0, low_open=True, optional=True)
