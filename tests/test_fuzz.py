@@ -7,7 +7,8 @@ numbers; a campaign draws its first runs), or refused with the documented except
 (:class:`~wingfield.io.schema.ScenarioError` from the files, exit code 2 on the command
 line; :class:`~wingfield.validation.FieldError` or ``TypeError`` from a constructor).
 Nothing else may escape, no input may take longer than :data:`SECONDS_PER_INPUT` nor
-allocate more than :data:`BYTES_PER_INPUT`.
+allocate more than :data:`BYTES_PER_INPUT`, and none may raise a numerical warning
+(overflow, invalid value) on the way.
 
 CI runs :data:`DEFAULT_EXAMPLES` derandomized inputs per test. To fuzz longer, with fresh
 randomness, set ``WINGFIELD_FUZZ_EXAMPLES=10000 WINGFIELD_HYPOTHESIS=explore`` (see
@@ -22,6 +23,7 @@ import os
 import re
 import time
 import tracemalloc
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import replace
@@ -74,12 +76,15 @@ fuzz = settings(
 
 @contextmanager
 def bounded() -> Iterator[None]:
-    """Fail if the block takes longer than SECONDS_PER_INPUT or allocates past
-    BYTES_PER_INPUT."""
+    """Fail if the block takes longer than SECONDS_PER_INPUT, allocates past
+    BYTES_PER_INPUT, or warns of an overflow or an invalid value (a number that went
+    wrong on the way, even where the result came out finite)."""
     tracemalloc.start()
     started = time.perf_counter()
     try:
-        yield
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            yield
     finally:
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
@@ -326,6 +331,9 @@ def test_generated_scenario_documents(document: dict[str, Any]) -> None:
 @fuzz
 @given(campaign_documents)
 @example({"name": "fuzz", "runs": 0, "seed": 0, "encounter": {"kind": []}})  # was a TypeError
+@example(  # a report every 1e300 s overflowed the period into a garbage step count
+    {"name": "fuzz", "runs": 2, "seed": 0, "faults": {"update_rate_hz": [1e-300]}}
+)
 def test_generated_campaign_documents(document: dict[str, Any]) -> None:
     campaign_text(toml_document(document))
 

@@ -86,6 +86,11 @@ def refused(
         ("agents.uav1.airspeed_mps=2.2e-313", ["agents[0].airspeed_mps: must lie in [1, 1000]"]),
         # a roll loop too stiff to integrate (8.7e80 gave NaN positions)
         ("vehicle.roll_stiffness=8.7e80", ["vehicle.roll_stiffness: must lie in (0, 1e+06]"]),
+        # a radius whose ellipse overflowed the field's arithmetic
+        (
+            "agents.uav1.protected_radius_m=1e308",
+            ["agents[0].protected_radius_m: must lie in (0, 1e+06] m"],
+        ),
         # names that print as something else
         ('name="uav\\u0000one"', ["name: must not hold control or formatting", "U+0000 at 3"]),
         ('agents.uav1.id="uav\\u202e1"', ["agents[0].id: must not hold control", "U+202E at 3"]),
@@ -168,6 +173,20 @@ def test_a_latency_beyond_its_bound_is_refused(
         out,
         capsys,
         "faults.latency_s: must lie in [0, 60] s",
+    )
+
+
+def test_an_update_rate_too_slow_to_count_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN + "\n[faults]\nupdate_rate_hz = [0.0, 1e-300]\n")
+    out = tmp_path / "out"
+    refused(
+        ["campaign", str(path), "--out", str(out)],
+        out,
+        capsys,
+        "faults.update_rate_hz: must be 0 (every step) or at least 0.000278 Hz",
     )
 
 

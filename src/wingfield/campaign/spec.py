@@ -41,6 +41,7 @@ __all__ = [
     "MAX_LATENCY",
     "MAX_RUNS",
     "MAX_UPDATE_RATE",
+    "MIN_UPDATE_RATE",
     "CampaignSpec",
     "FaultSpec",
     "FileEncounter",
@@ -58,6 +59,8 @@ MAX_CAMPAIGN_AGENTS = 100
 MAX_LATENCY = 60.0
 #: The highest surveillance update rate a fault may sample [Hz].
 MAX_UPDATE_RATE = 1000.0
+#: The lowest non-zero one [Hz]: a report an hour, the longest encounter.
+MIN_UPDATE_RATE = 1.0 / MAX_ENCOUNTER_TIME
 
 #: Runs flown together in one batch (and written to one part file).
 DEFAULT_BATCH_SIZE = 4000
@@ -312,7 +315,8 @@ class FaultSpec:
     latency : tuple of float
         Delay from measurement to reception [s], rounded to whole steps.
     update_rate : tuple of float
-        Reports per second [Hz]; 0 means every step. The period is rounded to whole
+        Reports per second [Hz]; 0 means every step; otherwise from
+        :data:`MIN_UPDATE_RATE` to :data:`MAX_UPDATE_RATE`. The period is rounded to whole
         steps (at least one).
     dropout_probability : tuple of float
         Probability that a report is lost, in [0, 1).
@@ -325,6 +329,13 @@ class FaultSpec:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        slow = [rate for rate in self.update_rate if 0.0 < rate < MIN_UPDATE_RATE]
+        if slow:
+            raise FieldError(
+                "update_rate",
+                slow[0],
+                f"must be 0 (every step) or at least {MIN_UPDATE_RATE:.3g} Hz (a report an hour)",
+            )
 
     @property
     def swept(self) -> tuple[str, ...]:

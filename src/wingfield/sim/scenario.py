@@ -120,8 +120,8 @@ class AgentSpec:
         [m/s], from :data:`MIN_AIRSPEED` to :data:`SPEED_LIMIT`, constant (default
         :data:`DEFAULT_AIRSPEED`).
     protected_radius : float
-        ``b`` that the others' fields use for this UAV [m], positive (default
-        :data:`DEFAULT_AGENT_RADIUS`).
+        ``b`` that the others' fields use for this UAV [m], positive, at most
+        :data:`COORDINATE_LIMIT` (default :data:`DEFAULT_AGENT_RADIUS`).
     course : float or None
         Initial course [rad]; ``None``: toward the goal.
     goal_radius : float or None
@@ -136,7 +136,9 @@ class AgentSpec:
     start: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
     goal: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
     airspeed: float = quantity(DEFAULT_AIRSPEED, unit="m/s", low=MIN_AIRSPEED, high=SPEED_LIMIT)
-    protected_radius: float = quantity(DEFAULT_AGENT_RADIUS, unit="m", low=0.0, low_open=True)
+    protected_radius: float = quantity(
+        DEFAULT_AGENT_RADIUS, unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True
+    )
     course: float | None = quantity(None, unit="rad", file_name="heading", optional=True)
     goal_radius: float | None = quantity(None, unit="m", low=0.0, low_open=True, optional=True)
     guidance: GuidanceLaw = field(default_factory=_default_law)
@@ -184,7 +186,8 @@ class ObstacleSpec:
         [m/s] at time zero, each component within :data:`SPEED_LIMIT`; zero for a static
         obstacle.
     protected_radius : float
-        ``b`` of its field [m], positive; required, as in scenario files.
+        ``b`` of its field [m], positive, at most :data:`COORDINATE_LIMIT`; required, as
+        in scenario files.
     track : RecordedTrack or None
         ``None``: it flies straight on at ``velocity``; otherwise it replays this track,
         and ``position`` and ``velocity`` must be the track's at time zero.
@@ -193,7 +196,7 @@ class ObstacleSpec:
     id: str = text()
     position: tuple[float, float] = vector(limit=COORDINATE_LIMIT)
     velocity: tuple[float, float] = vector((0.0, 0.0), unit="m/s", limit=SPEED_LIMIT)
-    protected_radius: float = quantity(unit="m", low=0.0, low_open=True)
+    protected_radius: float = quantity(unit="m", low=0.0, high=COORDINATE_LIMIT, low_open=True)
     track: RecordedTrack | None = None
 
     def __post_init__(self) -> None:
