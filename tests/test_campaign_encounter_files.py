@@ -94,7 +94,7 @@ def test_the_campaigns_law_and_radius_apply(tmp_path: Path) -> None:
     [
         (3, "", "runs", "multiple of the 2 files"),
         (2, 'pattern = "*.nothing"\n', "encounter.folder", "no file matching"),
-        (2, "speed_mps = -1.0\n", "encounter.speed_mps", "must lie in (0, 1000] m/s"),
+        (2, "speed_mps = -1.0\n", "encounter.speed_mps", "must lie in [1, 1000] m/s"),
         (2, "colour = 1\n", "encounter.colour", "unknown key"),
     ],
 )

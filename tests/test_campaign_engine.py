@@ -214,7 +214,7 @@ def test_identity_changes_with_the_law_and_the_vehicle(spec_file: Path) -> None:
         ),
         (
             'name = "x"\nruns = 5\nseed = 1\n[vehicle]\nroll_damping = -1\n',
-            "vehicle.roll_damping: must be positive (got -1)",
+            "vehicle.roll_damping: must lie in (0, 10000] 1/s (got -1)",
         ),
         ("runs = [", "not valid TOML"),
     ],

@@ -491,7 +491,7 @@ def write(tmp_path: Path, name: str, text: str | bytes) -> Path:
         (
             "radius.toml",
             MINI.replace("protected_radius_m = 15.0", "protected_radius_m = 0"),
-            ["obstacles[0].protected_radius_m", "must be positive", "(got 0)"],
+            ["obstacles[0].protected_radius_m", "must lie in (0, 1e+06] m", "(got 0)"],
         ),
         (
             "bank.toml",

@@ -629,19 +629,7 @@ def test_non_finite_number(tmp_path: Path, old: str, new: str, field: str) -> No
 @pytest.mark.parametrize(
     ("old", "new", "field", "value"),
     [
-        (
-            "protected_radius_m = 30.0",
-            "protected_radius_m = -1.5",
-            "agents[0].protected_radius_m",
-            -1.5,
-        ),
         ("goal_radius_m = 40.0", "goal_radius_m = 0.0", "agents[0].goal_radius_m", 0.0),
-        (
-            "protected_radius_m = 11.0",
-            "protected_radius_m = 0",
-            "obstacles[0].protected_radius_m",
-            0,
-        ),
         ("duration_s = 200", "duration_s = 0", "duration_s", 0),
         ("dt_s = 0.1", "dt_s = -0.1", "dt_s", -0.1),
         (
@@ -1291,6 +1279,20 @@ def test_the_readme_scenario_example_parses_to_what_its_comments_say() -> None:
     [
         ("roll_damping = 90.0", "roll_damping = 0", "vehicle.roll_damping", 0, "(0, 10000] 1/s"),
         (
+            "protected_radius_m = 30.0",
+            "protected_radius_m = -1.5",
+            "agents[0].protected_radius_m",
+            -1.5,
+            "(0, 1e+06] m",
+        ),
+        (
+            "protected_radius_m = 11.0",
+            "protected_radius_m = 0",
+            "obstacles[0].protected_radius_m",
+            0,
+            "(0, 1e+06] m",
+        ),
+        (
             "roll_stiffness = 2500.0",
             "roll_stiffness = -1",
             "agents[0].vehicle.roll_stiffness",
@@ -1299,7 +1301,7 @@ def test_the_readme_scenario_example_parses_to_what_its_comments_say() -> None:
         ),
     ],
 )
-def test_roll_loop_out_of_range(
+def test_out_of_a_bounded_range(
     tmp_path: Path, old: str, new: str, field: str, value: object, problem: str
 ) -> None:
     error = assert_field_error(tmp_path, edited(old, new), field, value, "must lie in")
