@@ -8,7 +8,7 @@ from golden import BASELINE, OTHER_CPU_TOLERANCE, SAME_CPU, digest
 
 from wingfield.guidance import build_law
 from wingfield.io import builtin_scenario_names, load_scenario
-from wingfield.metrics import ScenarioMetrics, scenario_metrics
+from wingfield.metrics import scenario_metrics
 from wingfield.sim import AgentSpec, ObstacleSpec, Scenario, simulate
 
 # Regression anchors, measured with the defaults (dt = 0.05 s):
@@ -56,17 +56,6 @@ def test_built_in_scenario_keeps_the_promise_and_matches_golden_results(
     assert times == pytest.approx(arrivals, abs=0.5)
 
 
-def _fleet_reversals_per_minute(metrics: ScenarioMetrics) -> float:
-    """Total bank reversals over total flight minutes of a run where every agent arrives."""
-    reversals = 0.0
-    minutes = 0.0
-    for agent in metrics.agents:
-        assert agent.time_to_goal is not None
-        reversals += agent.bank_reversals_per_min * agent.time_to_goal / 60.0
-        minutes += agent.time_to_goal / 60.0
-    return reversals / minutes
-
-
 def test_jitter_suppression_cuts_dense_traffic_reversals_five_fold_and_keeps_the_promise() -> None:
     paper = scenario_metrics(
         simulate(load_scenario("dense-traffic", ["guidance.jitter_suppression=false"]))
@@ -74,7 +63,7 @@ def test_jitter_suppression_cuts_dense_traffic_reversals_five_fold_and_keeps_the
     suppressed = scenario_metrics(simulate(load_scenario("dense-traffic")))
     assert paper.all_reached and suppressed.all_reached
     assert suppressed.violations <= paper.violations == 0
-    assert _fleet_reversals_per_minute(suppressed) * 5.0 <= _fleet_reversals_per_minute(paper)
+    assert suppressed.fleet_reversals_per_min * 5.0 <= paper.fleet_reversals_per_min
     for on, off in zip(suppressed.agents, paper.agents, strict=True):
         assert on.time_to_goal is not None and off.time_to_goal is not None
         assert on.time_to_goal <= 1.03 * off.time_to_goal

@@ -97,9 +97,7 @@ def with_guidance(scenario: Scenario, changes: Mapping[str, object]) -> Scenario
     return replace(scenario, agents=agents)
 
 
-def summarise(
-    scenario: Scenario, variant: str, metrics: ScenarioMetrics, trajectory: Trajectory
-) -> Flight:
+def summarise(scenario: Scenario, variant: str, metrics: ScenarioMetrics) -> Flight:
     """The :class:`Flight` of metrics already computed."""
     agents = metrics.agents
     return Flight(
@@ -145,7 +143,7 @@ def fly(scenario: Scenario, variant: Variant = ("default", {})) -> tuple[Flight,
     label, changes = variant
     flown = with_guidance(scenario, changes) if changes else scenario
     trajectory = simulate(flown, engine=engine_for(flown))
-    return summarise(flown, label, scenario_metrics(trajectory), trajectory), trajectory
+    return summarise(flown, label, scenario_metrics(trajectory)), trajectory
 
 
 def _fly_summary(job: tuple[Scenario, Variant]) -> Flight:
