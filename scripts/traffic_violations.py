@@ -26,6 +26,7 @@ import math
 import sys
 
 import numpy as np
+from wingfield.kernels.stepper import CompiledSwarm
 
 from wingfield.bench.cases import (
     NEAR_MISS_RATIOS,
@@ -37,7 +38,6 @@ from wingfield.bench.cases import (
 )
 from wingfield.fields.cauchy import closing_cosine
 from wingfield.guidance import GRAVITY, GuidanceParams, attractive_force, repulsive_force
-from wingfield.kernels.stepper import CompiledSwarm
 
 
 def _value(text: str) -> object:
