@@ -111,30 +111,33 @@ def draw_briefly(spec: CampaignSpec) -> None:
         assert np.isfinite(values).all(), name
 
 
-def scenario_text(text: str) -> None:
-    """Parse a scenario text: accepted (and flown briefly) or refused with ScenarioError."""
+SOURCE = "fuzz.toml"
+
+
+def parse_and_run(
+    text: str, parse: Callable[[Any, str], Any], run: Callable[[Any], None], ran: str
+) -> None:
+    """Parse a file's text with ``parse``: accepted, then ``run`` (the event ``ran``), or
+    refused with a ScenarioError that names the file."""
     with bounded():
         try:
-            scenario = parse_scenario(parse_toml(text, "fuzz.toml"), "fuzz.toml")
+            accepted = parse(parse_toml(text, SOURCE), SOURCE)
         except ScenarioError as error:
-            assert str(error).startswith("fuzz.toml"), error
+            assert str(error).startswith(SOURCE), error
             event("refused")
             return
-        event("accepted and flown")
-        fly_briefly(scenario)
+        event(ran)
+        run(accepted)
+
+
+def scenario_text(text: str) -> None:
+    """A scenario text: accepted and flown briefly, or refused."""
+    parse_and_run(text, parse_scenario, fly_briefly, "accepted and flown")
 
 
 def campaign_text(text: str) -> None:
-    """Parse a campaign text: accepted (and drawn briefly) or refused with ScenarioError."""
-    with bounded():
-        try:
-            spec = parse_campaign(parse_toml(text, "fuzz.toml"), "fuzz.toml")
-        except ScenarioError as error:
-            assert str(error).startswith("fuzz.toml"), error
-            event("refused")
-            return
-        event("accepted and drawn")
-        draw_briefly(spec)
+    """A campaign text: accepted and drawn briefly, or refused."""
+    parse_and_run(text, parse_campaign, draw_briefly, "accepted and drawn")
 
 
 # --- TOML documents, written from generated values ---------------------------------------

@@ -129,65 +129,47 @@ def test_a_moving_obstacle_on_an_agent_start_is_refused(
 
 
 @pytest.mark.parametrize(
-    ("line", "fragments"),
+    ("text", "fragments"),
     [
-        (
-            "time_to_cpa_s = 1e9",
+        pytest.param(
+            CAMPAIGN + "time_to_cpa_s = 1e9\n",
             ["encounter.time_to_cpa_s: must lie in (0, 3600] s", "(got 1000000000.0)"],
+            id="time_to_cpa",
         ),
-        ("intruder_airspeed_mps = [10, 1e5]", ["encounter.intruder_airspeed_mps: must lie in"]),
-        ("miss_distance_m = [0, 1e12]", ["encounter.miss_distance_m: must lie in [0, 1e+06] m"]),
+        pytest.param(
+            CAMPAIGN + "intruder_airspeed_mps = [10, 1e5]\n",
+            ["encounter.intruder_airspeed_mps: must lie in"],
+            id="intruder_airspeed",
+        ),
+        pytest.param(
+            CAMPAIGN + "miss_distance_m = [0, 1e12]\n",
+            ["encounter.miss_distance_m: must lie in [0, 1e+06] m"],
+            id="miss_distance",
+        ),
+        pytest.param(
+            CAMPAIGN.replace("seed = 1", "seed = 1\ndt_s = 1.0"),
+            ["dt_s: is too long a step for the encounter's speeds: at most 0.545 s"],
+            id="step",
+        ),
+        pytest.param(
+            CAMPAIGN + "\n[faults]\nlatency_s = [0.0, 1e6]\n",
+            ["faults.latency_s: must lie in [0, 60] s"],
+            id="latency",
+        ),
+        pytest.param(
+            CAMPAIGN + "\n[faults]\nupdate_rate_hz = [0.0, 1e-300]\n",
+            ["faults.update_rate_hz: must be 0 (every step) or at least 0.000278 Hz"],
+            id="update_rate",
+        ),
     ],
 )
-def test_a_campaign_encounter_beyond_its_bounds_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], line: str, fragments: list[str]
+def test_a_campaign_beyond_its_bounds_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, fragments: list[str]
 ) -> None:
     path = tmp_path / "c.toml"
-    path.write_text(CAMPAIGN + line + "\n")
+    path.write_text(text)
     out = tmp_path / "out"
     refused(["campaign", str(path), "--out", str(out)], out, capsys, *fragments)
-
-
-def test_a_campaign_step_too_long_for_its_speeds_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    path = tmp_path / "c.toml"
-    path.write_text(CAMPAIGN.replace("seed = 1", "seed = 1\ndt_s = 1.0"))
-    out = tmp_path / "out"
-    refused(
-        ["campaign", str(path), "--out", str(out)],
-        out,
-        capsys,
-        "dt_s: is too long a step for the encounter's speeds: at most 0.545 s",
-    )
-
-
-def test_a_latency_beyond_its_bound_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    path = tmp_path / "c.toml"
-    path.write_text(CAMPAIGN + "\n[faults]\nlatency_s = [0.0, 1e6]\n")
-    out = tmp_path / "out"
-    refused(
-        ["campaign", str(path), "--out", str(out)],
-        out,
-        capsys,
-        "faults.latency_s: must lie in [0, 60] s",
-    )
-
-
-def test_an_update_rate_too_slow_to_count_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    path = tmp_path / "c.toml"
-    path.write_text(CAMPAIGN + "\n[faults]\nupdate_rate_hz = [0.0, 1e-300]\n")
-    out = tmp_path / "out"
-    refused(
-        ["campaign", str(path), "--out", str(out)],
-        out,
-        capsys,
-        "faults.update_rate_hz: must be 0 (every step) or at least 0.000278 Hz",
-    )
 
 
 def test_format_without_out_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
