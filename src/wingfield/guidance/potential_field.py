@@ -28,7 +28,7 @@ import numpy as np
 from wingfield.geometry import FloatArray, as_vectors, norm
 from wingfield.guidance.attraction import Attraction
 from wingfield.guidance.confidence import ForceDirection, TurnConfidence
-from wingfield.guidance.protocol import GuidanceCommand, Observation, check_observation
+from wingfield.guidance.protocol import GuidanceCommand, Observation, checked_observation
 from wingfield.guidance.repulsion import CauchyRepulsion, KhatibRepulsion, NoRepulsion
 
 __all__ = ["PotentialFieldLaw", "course_command"]
@@ -85,15 +85,11 @@ class PotentialFieldLaw:
 
     def forces(self, observation: Observation) -> tuple[FloatArray, FloatArray]:
         """The net force on each UAV and its attraction part, both ``(..., 2)``."""
-        check_observation(observation)
-        position = as_vectors(observation.position, "position")
-        velocity = as_vectors(observation.velocity, "velocity")
-        bodies = as_vectors(observation.body_position, "body_position")
-        rel_pos = position[..., None, :] - bodies
-        rel_vel = velocity[..., None, :] - as_vectors(observation.body_velocity, "body_velocity")
-        radius = np.broadcast_to(
-            np.asarray(observation.body_radius, dtype=np.float64), rel_pos.shape[:-1]
-        )
+        observation = checked_observation(observation)
+        position = observation.position
+        rel_pos = position[..., None, :] - observation.body_position
+        rel_vel = observation.velocity[..., None, :] - observation.body_velocity
+        radius = np.broadcast_to(observation.body_radius, rel_pos.shape[:-1])
         pull = self.attraction.force(position, observation.goal, observation.path_start)
         push = self.repulsion.force(rel_pos, rel_vel, radius, observation.body_mask)
         return pull + push, pull

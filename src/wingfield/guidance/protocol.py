@@ -31,7 +31,7 @@ __all__ = [
     "GuidanceLaw",
     "Observation",
     "check_guidance_law",
-    "check_observation",
+    "checked_observation",
     "memory_shapes",
 ]
 
@@ -106,21 +106,30 @@ class GuidanceLaw(Protocol):
         ...  # pragma: no cover
 
 
-def check_observation(observation: Observation) -> None:
-    """Refuse an observation that holds NaN or infinity, in any field a law might read
-    (every law calls this first: a non-finite input is an error, never a silent zero).
+def checked_observation(observation: Observation) -> Observation:
+    """The observation with its vectors and radii as float64 arrays, refused if any holds
+    NaN or infinity (every law reads its observation through this first: a non-finite
+    input is an error, never a silent zero).
 
     Raises
     ------
     ValueError
         Naming the field, the first bad index and its value.
     """
-    for name in ("position", "velocity", "goal", "path_start", "body_position", "body_velocity"):
-        as_vectors(getattr(observation, name), name)
+    position = as_vectors(observation.position, "position")
+    velocity = as_vectors(observation.velocity, "velocity")
+    goal = as_vectors(observation.goal, "goal")
+    path_start = as_vectors(observation.path_start, "path_start")
+    body_position = as_vectors(observation.body_position, "body_position")
+    body_velocity = as_vectors(observation.body_velocity, "body_velocity")
     radius = np.asarray(observation.body_radius, dtype=np.float64)
     if not np.isfinite(radius).all():
         where = tuple(int(i) for i in np.argwhere(~np.isfinite(radius))[0])
         raise ValueError(f"body_radius must be finite, got {radius[where]} at index {where}")
+    return Observation(
+        position, velocity, goal, path_start, body_position, body_velocity, radius,
+        observation.body_mask,
+    )  # fmt: skip
 
 
 def memory_shapes(memory: tuple[Any, ...]) -> list[tuple[int, ...]]:

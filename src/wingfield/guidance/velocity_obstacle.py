@@ -36,8 +36,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from wingfield.geometry import FloatArray, as_vectors, wrap_angle
-from wingfield.guidance.protocol import GuidanceCommand, Observation, check_observation
+from wingfield.geometry import FloatArray, wrap_angle
+from wingfield.guidance.protocol import GuidanceCommand, Observation, checked_observation
 from wingfield.validation import check_fields, count, quantity
 
 __all__ = ["NoMemory", "VelocityObstacle", "VelocityObstacleLaw", "candidate_offsets"]
@@ -155,11 +155,11 @@ class VelocityObstacleLaw:
             [rad], in the order of :func:`candidate_offsets`.
         cost : ndarray, shape (..., C)
         """
-        check_observation(observation)
+        observation = checked_observation(observation)
         parameters = self.avoidance
-        position = as_vectors(observation.position, "position")
-        velocity = as_vectors(observation.velocity, "velocity")
-        to_goal = as_vectors(observation.goal, "goal") - position
+        position = observation.position
+        velocity = observation.velocity
+        to_goal = observation.goal - position
         goal_course = np.arctan2(to_goal[..., 1], to_goal[..., 0])
         current = np.arctan2(velocity[..., 1], velocity[..., 0])
         speed = np.hypot(velocity[..., 0], velocity[..., 1])
@@ -171,10 +171,10 @@ class VelocityObstacleLaw:
         # (..., C, 1, 2) candidate velocities against (..., 1, K, 2) bodies
         heading = np.stack((np.cos(course), np.sin(course)), axis=-1)
         own = (speed[..., None, None] * heading)[..., None, :]
-        bodies = as_vectors(observation.body_position, "body_position")
+        bodies = observation.body_position
         offset = (position[..., None, :] - bodies)[..., None, :, :]
-        motion = own - as_vectors(observation.body_velocity, "body_velocity")[..., None, :, :]
-        radius = parameters.safety_factor * np.asarray(observation.body_radius, dtype=np.float64)
+        motion = own - observation.body_velocity[..., None, :, :]
+        radius = parameters.safety_factor * observation.body_radius
         entry = entry_time(offset, motion, radius[..., None, :])
         counted = np.asarray(observation.body_mask, dtype=bool)[..., None, :]
         conflict = counted & (entry <= parameters.time_horizon)
